@@ -1,0 +1,55 @@
+//! Compile-time capacities of every table. They fix the static memory of a
+//! table slot on board; an image that needs more is rejected with
+//! [`TableError::DimensionOverCapacity`](crate::TableError::DimensionOverCapacity).
+//!
+//! Sized so that a 9-input, 8-output surrogate with 1,600 terms fits, with
+//! input headroom up to the 12 dimensions the ground's sparse-grid engine
+//! supports.
+
+/// Maximum number of surrogate inputs (uncertain and navigated together).
+pub const MAX_INPUTS: usize = 12;
+/// Maximum number of surrogate outputs.
+pub const MAX_OUTPUTS: usize = 8;
+/// Maximum number of terms (multi-indices) of a surrogate.
+pub const MAX_TERMS: usize = 1600;
+/// Maximum Chebyshev degree in any single input (the "stated degree" bound).
+pub const MAX_DEGREE: usize = 32;
+/// Maximum number of Chebyshev coefficients of a settle-boundary series.
+pub const MAX_SETTLE_COEFFICIENTS: usize = 32;
+/// Maximum quasi-Monte Carlo sample count a limits table may ask for.
+pub const MAX_QMC_SAMPLES: u16 = 4096;
+/// Largest truncation (in σ) of a truncated-Gaussian input measure. The flight
+/// core's quadrature of the Gaussian moments is verified up to this value.
+pub const MAX_K_SIGMA: f32 = 6.0;
+/// Capacity of a name string (inputs and outputs), in bytes of UTF-8.
+pub const NAME_LEN: usize = 16;
+/// Capacity of a unit string, in bytes of UTF-8.
+pub const UNIT_LEN: usize = 8;
+
+/// Length of the flattened multi-index array (terms × inputs, one byte each).
+pub const MULTI_INDEX_LEN: usize = MAX_TERMS * MAX_INPUTS;
+/// Length of the flattened coefficient array (terms × outputs).
+pub const COEFFICIENT_LEN: usize = MAX_TERMS * MAX_OUTPUTS;
+
+/// Upper bound of a postcard-encoded input specification.
+const INPUT_SPEC_MAX_BYTES: usize = (1 + NAME_LEN) + (1 + UNIT_LEN) + 4 + 4 + (1 + 4) + 1;
+/// Upper bound of a postcard-encoded output specification.
+const OUTPUT_SPEC_MAX_BYTES: usize = (1 + NAME_LEN) + (1 + UNIT_LEN) + 4;
+/// Upper bound of a varint-encoded sequence length.
+const SEQ_LEN_MAX_BYTES: usize = 3;
+
+/// Upper bound of any payload this crate accepts, in bytes: the largest
+/// surrogate payload (the largest kind) with every field at its worst-case
+/// encoded size.
+pub const MAX_PAYLOAD_LEN: usize = 8
+    + SEQ_LEN_MAX_BYTES
+    + MAX_INPUTS * INPUT_SPEC_MAX_BYTES
+    + SEQ_LEN_MAX_BYTES
+    + MAX_OUTPUTS * OUTPUT_SPEC_MAX_BYTES
+    + SEQ_LEN_MAX_BYTES
+    + MULTI_INDEX_LEN
+    + SEQ_LEN_MAX_BYTES
+    + COEFFICIENT_LEN * 4;
+
+/// Upper bound of any table image (header + payload + CRC), in bytes.
+pub const MAX_IMAGE_LEN: usize = crate::HEADER_LEN + MAX_PAYLOAD_LEN + crate::TRAILER_LEN;

@@ -1,0 +1,171 @@
+//! Whole images: encode a validated table, decode and validate bytes.
+
+use crate::capacity::MAX_IMAGE_LEN;
+use crate::error::{Dimension, TableError};
+use crate::header::{HEADER_LEN, TRAILER_LEN, TableHeader, TableKind, TableMeta, saturating_u32};
+use crate::sink::{Sink, SinkMode, SinkRef};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+/// A table payload: a postcard-serialisable structure of one kind with its
+/// own validation.
+pub trait TablePayload: Serialize + DeserializeOwned {
+    /// Header kind of this payload.
+    const KIND: TableKind;
+
+    /// Check the declared dimensions at the start of an encoded payload
+    /// against the compile-time capacities, before the full payload is
+    /// parsed, so that an oversize table gets
+    /// [`TableError::DimensionOverCapacity`] rather than a parse error.
+    fn check_declared_dimensions(payload: &[u8]) -> Result<(), TableError>;
+
+    /// Check every value of a parsed payload.
+    fn validate(&self) -> Result<(), TableError>;
+}
+
+/// Stream the image of `table` through `sink`: header, payload, CRC.
+fn stream<T: TablePayload>(
+    meta: &TableMeta,
+    table: &T,
+    payload_len: u32,
+    sink: &mut Sink<'_>,
+) -> Result<(), TableError> {
+    let header = TableHeader {
+        kind: T::KIND,
+        meta: *meta,
+        payload_len,
+    };
+    sink.feed(&header.to_bytes());
+    postcard::serialize_with_flavor(table, SinkRef(sink))
+        .map_err(|_| TableError::SerializeFailed)?;
+    let crc = sink.crc.clone().finalize();
+    sink.feed_uncovered(&crc.to_le_bytes());
+    Ok(())
+}
+
+/// Payload length of `table` in bytes.
+fn payload_len<T: TablePayload>(table: &T) -> Result<u32, TableError> {
+    let mut counter = Sink::new(SinkMode::Count);
+    postcard::serialize_with_flavor(table, SinkRef(&mut counter))
+        .map_err(|_| TableError::SerializeFailed)?;
+    Ok(saturating_u32(counter.position))
+}
+
+/// Length in bytes of the image of `table` (validated first).
+pub fn encoded_len<T: TablePayload>(table: &T) -> Result<usize, TableError> {
+    table.validate()?;
+    let len = HEADER_LEN + payload_len(table)? as usize + TRAILER_LEN;
+    if len > MAX_IMAGE_LEN {
+        return Err(TableError::DimensionOverCapacity {
+            dimension: Dimension::ImageLength,
+            value: saturating_u32(len),
+            capacity: saturating_u32(MAX_IMAGE_LEN),
+        });
+    }
+    Ok(len)
+}
+
+/// Write the image of `table` into `buf`; returns the image length.
+/// The table is validated first: an invalid table is never written.
+pub fn encode<T: TablePayload>(
+    meta: &TableMeta,
+    table: &T,
+    buf: &mut [u8],
+) -> Result<usize, TableError> {
+    let len = encoded_len(table)?;
+    let Some(out) = buf.get_mut(..len) else {
+        return Err(TableError::BufferTooSmall {
+            needed: saturating_u32(len),
+        });
+    };
+    encode_window(meta, table, 0, out)
+}
+
+/// Write bytes `[offset, offset + out.len())` of the image of `table` into
+/// `out` (bytes past the image end are left untouched); returns the whole
+/// image length. Lets a decoded table be dumped chunk by chunk without a
+/// buffer for the whole image.
+pub fn encode_window<T: TablePayload>(
+    meta: &TableMeta,
+    table: &T,
+    offset: usize,
+    out: &mut [u8],
+) -> Result<usize, TableError> {
+    let len = encoded_len(table)?;
+    let payload = saturating_u32(len - HEADER_LEN - TRAILER_LEN);
+    let mut sink = Sink::new(SinkMode::Window {
+        out,
+        window_start: offset,
+    });
+    stream(meta, table, payload, &mut sink)?;
+    Ok(len)
+}
+
+/// Check the framing of an image (length, magic, version, kind, reserved
+/// bytes, declared length, CRC) and return its header. The payload is not
+/// parsed; [`decode`] does that.
+pub fn decode_header(bytes: &[u8]) -> Result<TableHeader, TableError> {
+    if bytes.len() < HEADER_LEN + TRAILER_LEN {
+        return Err(TableError::TooShort {
+            len: saturating_u32(bytes.len()),
+        });
+    }
+    let header = TableHeader::parse(bytes)?;
+    let actual_payload = bytes.len() - HEADER_LEN - TRAILER_LEN;
+    if header.payload_len as usize != actual_payload {
+        return Err(TableError::LengthMismatch {
+            declared_payload: header.payload_len,
+            actual_payload: saturating_u32(actual_payload),
+        });
+    }
+    let crc_at = bytes.len() - TRAILER_LEN;
+    let (covered, trailer) = bytes.split_at(crc_at);
+    let mut stored = [0u8; TRAILER_LEN];
+    stored.copy_from_slice(trailer);
+    let stored = u32::from_le_bytes(stored);
+    let computed = crate::crc32::crc32(covered);
+    if stored != computed {
+        return Err(TableError::CrcMismatch { stored, computed });
+    }
+    Ok(header)
+}
+
+/// Decode and fully validate an image of kind `T`.
+///
+/// Checks, in order: framing ([`decode_header`]), kind, declared dimensions
+/// against capacity, payload structure, every value, and that the payload is
+/// the canonical encoding of the decoded table (so that re-encoding the
+/// table reproduces the image byte for byte).
+pub fn decode<T: TablePayload>(bytes: &[u8]) -> Result<(TableHeader, T), TableError> {
+    let header = decode_header(bytes)?;
+    if header.kind != T::KIND {
+        return Err(TableError::WrongKind {
+            expected: T::KIND,
+            found: header.kind,
+        });
+    }
+    let payload = bytes
+        .get(HEADER_LEN..bytes.len() - TRAILER_LEN)
+        .ok_or(TableError::PayloadMalformed)?;
+    T::check_declared_dimensions(payload)?;
+    let table: T = postcard::from_bytes(payload).map_err(|_| TableError::PayloadMalformed)?;
+    table.validate()?;
+    let mut check = Sink::new(SinkMode::Compare {
+        reference: payload,
+        mismatch: false,
+    });
+    postcard::serialize_with_flavor(&table, SinkRef(&mut check))
+        .map_err(|_| TableError::SerializeFailed)?;
+    let reproduced = check.position == payload.len()
+        && matches!(
+            check.mode,
+            SinkMode::Compare {
+                mismatch: false,
+                ..
+            }
+        );
+    if !reproduced {
+        return Err(TableError::NonCanonicalPayload);
+    }
+    Ok((header, table))
+}

@@ -1,0 +1,38 @@
+//! The flight-table interface control document (ICD) between the ground
+//! segment and the flight core.
+//!
+//! A table image is a fixed little-endian header, a [postcard] payload and a
+//! CRC-32 over both (see `tables/README.md` for the byte layout). Three kinds
+//! of table exist: [`SurrogateTable`] (a multivariate Chebyshev surrogate),
+//! [`LimitsTable`] (the go/no-go thresholds) and [`SettleBoundaryTable`] (the
+//! edge of the settling region as a 1-D Chebyshev series).
+//!
+//! [`decode`] validates *everything* before a table can be used and reports
+//! each failure as its own [`TableError`] variant; [`encode`] writes an image
+//! into a caller's buffer. This crate is `no_std`, never allocates and never
+//! panics from its public API: every capacity is a compile-time constant in
+//! [`capacity`].
+
+#![no_std]
+
+pub mod capacity;
+mod crc32;
+mod error;
+mod header;
+mod image;
+mod limits;
+mod settle;
+mod sink;
+mod surrogate;
+
+pub use crate::crc32::crc32;
+pub use crate::error::{Dimension, Field, TableError};
+pub use crate::header::{
+    FORMAT_VERSION, HEADER_LEN, MAGIC, TRAILER_LEN, TableHeader, TableKind, TableMeta,
+};
+pub use crate::image::{TablePayload, decode, decode_header, encode, encode_window, encoded_len};
+pub use crate::limits::LimitsTable;
+pub use crate::settle::{SettleBoundaryTable, SurfaceModel};
+pub use crate::surrogate::{
+    InputRole, InputSpec, Measure, Name, OutputSpec, SurrogateTable, TableScalar, Unit,
+};

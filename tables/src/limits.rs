@@ -1,0 +1,127 @@
+//! The limits table: the go/no-go thresholds of one decision point and how
+//! they map onto the surrogate's outputs.
+
+use crate::capacity::{MAX_OUTPUTS, MAX_QMC_SAMPLES};
+use crate::error::{Dimension, Field, TableError};
+use crate::header::TableKind;
+use crate::image::TablePayload;
+use serde::{Deserialize, Serialize};
+
+/// Go/no-go thresholds for one decision point. Positions are in metres in
+/// the frame of the surrogate's landing-position outputs (Dimorphos body
+/// frame), speeds in m/s, angles in degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct LimitsTable {
+    /// Table id of the surrogate these limits apply to.
+    pub surrogate_id: u16,
+    /// Table id of the settle boundary used for the settle probability.
+    pub settle_boundary_id: u16,
+    /// Surrogate outputs holding the landing position x, y, z (m).
+    pub landing_position_outputs: [u8; 3],
+    /// Surrogate output holding the touchdown speed |v_land| (m/s).
+    pub touchdown_speed_output: u8,
+    /// Surrogate output holding the impact angle θ_land (deg).
+    pub impact_angle_output: u8,
+    /// Target landing site (m).
+    pub target_site_m: [f32; 3],
+    /// Allowed distance between the mean landing point and the target (m).
+    pub max_miss_distance_m: f32,
+    /// Maximum mean touchdown speed (m/s).
+    pub max_mean_touchdown_speed_m_s: f32,
+    /// Maximum mean impact angle (deg).
+    pub max_mean_impact_angle_deg: f32,
+    /// Maximum 3σ landing footprint: three times the square root of the
+    /// largest eigenvalue of the landing-position covariance (m).
+    pub max_footprint_3sigma_m: f32,
+    /// Required probability of settling, in [0, 1].
+    pub min_settle_probability: f32,
+    /// Quasi-Monte Carlo samples used for the settle probability
+    /// (1 ..= [`MAX_QMC_SAMPLES`]).
+    pub sample_count: u16,
+}
+
+impl LimitsTable {
+    /// The five output indices in the order position x, y, z, speed, angle.
+    pub fn output_indices(&self) -> [u8; 5] {
+        let [x, y, z] = self.landing_position_outputs;
+        [
+            x,
+            y,
+            z,
+            self.touchdown_speed_output,
+            self.impact_angle_output,
+        ]
+    }
+}
+
+fn positive_finite(value: f32, field: Field) -> Result<(), TableError> {
+    if !value.is_finite() {
+        return Err(TableError::NonFinite { field });
+    }
+    if value <= 0.0 {
+        return Err(TableError::OutOfRange { field });
+    }
+    Ok(())
+}
+
+impl TablePayload for LimitsTable {
+    const KIND: TableKind = TableKind::Limits;
+
+    fn check_declared_dimensions(_payload: &[u8]) -> Result<(), TableError> {
+        Ok(())
+    }
+
+    fn validate(&self) -> Result<(), TableError> {
+        let indices = self.output_indices();
+        for (position, &index) in indices.iter().enumerate() {
+            let repeated = indices
+                .iter()
+                .take(position)
+                .any(|&earlier| earlier == index);
+            if usize::from(index) >= MAX_OUTPUTS || repeated {
+                return Err(TableError::OutOfRange {
+                    field: Field::OutputIndex,
+                });
+            }
+        }
+        for (axis, coordinate) in (0u8..).zip(self.target_site_m.iter()) {
+            if !coordinate.is_finite() {
+                return Err(TableError::NonFinite {
+                    field: Field::TargetSite(axis),
+                });
+            }
+        }
+        positive_finite(self.max_miss_distance_m, Field::MaxMissDistance)?;
+        positive_finite(
+            self.max_mean_touchdown_speed_m_s,
+            Field::MaxMeanTouchdownSpeed,
+        )?;
+        positive_finite(self.max_mean_impact_angle_deg, Field::MaxMeanImpactAngle)?;
+        positive_finite(self.max_footprint_3sigma_m, Field::MaxFootprint)?;
+        let probability = self.min_settle_probability;
+        if !probability.is_finite() {
+            return Err(TableError::NonFinite {
+                field: Field::MinSettleProbability,
+            });
+        }
+        if !(0.0..=1.0).contains(&probability) {
+            return Err(TableError::OutOfRange {
+                field: Field::MinSettleProbability,
+            });
+        }
+        if self.sample_count == 0 {
+            return Err(TableError::DimensionZero {
+                dimension: Dimension::Samples,
+            });
+        }
+        if self.sample_count > MAX_QMC_SAMPLES {
+            return Err(TableError::DimensionOverCapacity {
+                dimension: Dimension::Samples,
+                value: u32::from(self.sample_count),
+                capacity: u32::from(MAX_QMC_SAMPLES),
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,343 @@
+//! The surrogate table: a sparse multivariate Chebyshev expansion
+//! y(ξ) ≈ Σ_t c_t Π_k T_{i_tk}(t_k(ξ_k)) over a box of inputs, with the
+//! measure of each input and a validated error bound per output.
+
+use crate::capacity::{
+    COEFFICIENT_LEN, MAX_DEGREE, MAX_INPUTS, MAX_K_SIGMA, MAX_OUTPUTS, MAX_TERMS, MULTI_INDEX_LEN,
+    NAME_LEN, UNIT_LEN,
+};
+use crate::error::{Dimension, Field, TableError};
+use crate::header::TableKind;
+use crate::image::TablePayload;
+use heapless::Vec;
+use serde::{Deserialize, Serialize};
+
+/// An input or output name (UTF-8, at most [`NAME_LEN`] bytes).
+pub type Name = heapless::String<NAME_LEN>;
+/// A unit string (UTF-8, at most [`UNIT_LEN`] bytes), e.g. `"m"`, `"m/s"`, `"deg"`.
+pub type Unit = heapless::String<UNIT_LEN>;
+
+/// The probability measure of an input over its box, in the box's mapped
+/// coordinate t ∈ [−1, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Measure {
+    /// Uniform on [−1, 1].
+    Uniform,
+    /// Chebyshev (arcsine) density 1/(π√(1−t²)).
+    Arcsine,
+    /// Gaussian centred on the box, σ = half-width / `k_sigma`, truncated at
+    /// ±`k_sigma` σ (the box edges).
+    TruncatedGaussian {
+        /// Truncation in standard deviations, in (0, [`MAX_K_SIGMA`]].
+        k_sigma: f32,
+    },
+}
+
+/// How the flight core treats an input when it takes a decision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum InputRole {
+    /// Known on board at decision time (part of the navigated state): fixed
+    /// to the navigation solution (conditioning).
+    Navigated,
+    /// Unknown (manoeuvre execution error, surface property): integrated over
+    /// its measure.
+    Uncertain,
+}
+
+/// One surrogate input.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InputSpec<S> {
+    /// What the input is, e.g. `"dep_dv_mag"`.
+    pub name: Name,
+    /// Unit of `lo` and `hi`.
+    pub unit: Unit,
+    /// Lower edge of the box (in `unit`).
+    pub lo: S,
+    /// Upper edge of the box (in `unit`); `lo < hi`.
+    pub hi: S,
+    /// Measure of the input over the box.
+    pub measure: Measure,
+    /// Known at decision time, or uncertain.
+    pub role: InputRole,
+}
+
+/// One surrogate output.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutputSpec<S> {
+    /// What the output is, e.g. `"land_x"`.
+    pub name: Name,
+    /// Unit of the output and of its error bound.
+    pub unit: Unit,
+    /// Validated maximum absolute error of the surrogate for this output
+    /// (against Monte Carlo truth, plus quantisation), ≥ 0.
+    pub error_bound: S,
+}
+
+/// A sparse multivariate Chebyshev surrogate, generic over its scalar: the
+/// ground keeps `f64` for its analyses, flight images carry `f32`.
+///
+/// Multi-indices and coefficients are stored flat, term-major: term `t`'s
+/// degree in input `k` is `multi_indices[t * n_inputs + k]`, its coefficient
+/// for output `o` is `coefficients[t * n_outputs + o]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SurrogateTable<S> {
+    /// Number of inputs d (1 ..= [`MAX_INPUTS`]).
+    pub n_inputs: u8,
+    /// Number of outputs m (1 ..= [`MAX_OUTPUTS`]).
+    pub n_outputs: u8,
+    /// Number of terms (1 ..= [`MAX_TERMS`]).
+    pub n_terms: u16,
+    /// Stated maximum degree of any single input (≤ [`MAX_DEGREE`]).
+    pub max_degree: u8,
+    /// The inputs, d of them.
+    pub inputs: Vec<InputSpec<S>, MAX_INPUTS>,
+    /// The outputs, m of them.
+    pub outputs: Vec<OutputSpec<S>, MAX_OUTPUTS>,
+    /// Multi-indices, terms × d, term-major.
+    pub multi_indices: Vec<u8, MULTI_INDEX_LEN>,
+    /// Coefficients, terms × m, term-major.
+    pub coefficients: Vec<S, COEFFICIENT_LEN>,
+}
+
+/// The leading fields of a surrogate payload, parsed before the rest to
+/// check capacities.
+#[derive(Deserialize)]
+struct DeclaredDimensions {
+    n_inputs: u8,
+    n_outputs: u8,
+    n_terms: u16,
+    max_degree: u8,
+}
+
+/// Scalars a table can hold.
+pub trait TableScalar: Copy + PartialOrd + Default {
+    /// Whether the value is neither NaN nor infinite.
+    fn finite(self) -> bool;
+}
+
+impl TableScalar for f32 {
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}
+
+impl TableScalar for f64 {
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}
+
+fn over_capacity(dimension: Dimension, value: usize, capacity: usize) -> TableError {
+    TableError::DimensionOverCapacity {
+        dimension,
+        value: u32::try_from(value).unwrap_or(u32::MAX),
+        capacity: u32::try_from(capacity).unwrap_or(u32::MAX),
+    }
+}
+
+/// Check declared dimensions against zero and capacity.
+fn check_dimensions(
+    n_inputs: usize,
+    n_outputs: usize,
+    n_terms: usize,
+    max_degree: usize,
+) -> Result<(), TableError> {
+    for (dimension, value, capacity) in [
+        (Dimension::Inputs, n_inputs, MAX_INPUTS),
+        (Dimension::Outputs, n_outputs, MAX_OUTPUTS),
+        (Dimension::Terms, n_terms, MAX_TERMS),
+    ] {
+        if value == 0 {
+            return Err(TableError::DimensionZero { dimension });
+        }
+        if value > capacity {
+            return Err(over_capacity(dimension, value, capacity));
+        }
+    }
+    if max_degree > MAX_DEGREE {
+        return Err(over_capacity(Dimension::Degree, max_degree, MAX_DEGREE));
+    }
+    Ok(())
+}
+
+impl<S: TableScalar> SurrogateTable<S> {
+    /// An empty surrogate (no terms yet) over `inputs` with `outputs`;
+    /// add terms with [`push_term`](Self::push_term).
+    pub fn new(
+        inputs: &[InputSpec<S>],
+        outputs: &[OutputSpec<S>],
+        max_degree: u8,
+    ) -> Result<SurrogateTable<S>, TableError> {
+        check_dimensions(inputs.len(), outputs.len(), 1, usize::from(max_degree))?;
+        let mut table = SurrogateTable {
+            n_inputs: u8::try_from(inputs.len()).unwrap_or(u8::MAX),
+            n_outputs: u8::try_from(outputs.len()).unwrap_or(u8::MAX),
+            n_terms: 0,
+            max_degree,
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+            multi_indices: Vec::new(),
+            coefficients: Vec::new(),
+        };
+        for input in inputs {
+            table
+                .inputs
+                .push(input.clone())
+                .map_err(|_| over_capacity(Dimension::Inputs, inputs.len(), MAX_INPUTS))?;
+        }
+        for output in outputs {
+            table
+                .outputs
+                .push(output.clone())
+                .map_err(|_| over_capacity(Dimension::Outputs, outputs.len(), MAX_OUTPUTS))?;
+        }
+        Ok(table)
+    }
+
+    /// Append a term: its multi-index (d entries) and its coefficients
+    /// (m entries). Values are checked by [`validate`](TablePayload::validate).
+    pub fn push_term(&mut self, multi_index: &[u8], coefficients: &[S]) -> Result<(), TableError> {
+        if multi_index.len() != usize::from(self.n_inputs) {
+            return Err(TableError::InconsistentDimensions {
+                dimension: Dimension::Inputs,
+            });
+        }
+        if coefficients.len() != usize::from(self.n_outputs) {
+            return Err(TableError::InconsistentDimensions {
+                dimension: Dimension::Outputs,
+            });
+        }
+        let terms = usize::from(self.n_terms) + 1;
+        if terms > MAX_TERMS {
+            return Err(over_capacity(Dimension::Terms, terms, MAX_TERMS));
+        }
+        self.multi_indices
+            .extend_from_slice(multi_index)
+            .map_err(|_| over_capacity(Dimension::Terms, terms, MAX_TERMS))?;
+        self.coefficients
+            .extend_from_slice(coefficients)
+            .map_err(|_| over_capacity(Dimension::Terms, terms, MAX_TERMS))?;
+        self.n_terms = u16::try_from(terms).unwrap_or(u16::MAX);
+        Ok(())
+    }
+
+    /// Multi-index of term `term`, if it exists.
+    pub fn multi_index(&self, term: usize) -> Option<&[u8]> {
+        let d = usize::from(self.n_inputs);
+        self.multi_indices.get(term * d..(term + 1) * d)
+    }
+
+    /// Coefficients (one per output) of term `term`, if it exists.
+    pub fn term_coefficients(&self, term: usize) -> Option<&[S]> {
+        let m = usize::from(self.n_outputs);
+        self.coefficients.get(term * m..(term + 1) * m)
+    }
+
+    /// Check every value; see [`TablePayload::validate`].
+    pub fn check(&self) -> Result<(), TableError> {
+        let d = usize::from(self.n_inputs);
+        let m = usize::from(self.n_outputs);
+        let terms = usize::from(self.n_terms);
+        check_dimensions(d, m, terms, usize::from(self.max_degree))?;
+        for (dimension, len, expected) in [
+            (Dimension::Inputs, self.inputs.len(), d),
+            (Dimension::Outputs, self.outputs.len(), m),
+            (Dimension::Terms, self.multi_indices.len(), terms * d),
+            (Dimension::Terms, self.coefficients.len(), terms * m),
+        ] {
+            if len != expected {
+                return Err(TableError::InconsistentDimensions { dimension });
+            }
+        }
+        for (index, input) in (0u8..).zip(self.inputs.iter()) {
+            if !input.lo.finite() {
+                return Err(TableError::NonFinite {
+                    field: Field::InputLower(index),
+                });
+            }
+            if !input.hi.finite() {
+                return Err(TableError::NonFinite {
+                    field: Field::InputUpper(index),
+                });
+            }
+            if input.lo >= input.hi {
+                return Err(TableError::EmptyBox { input: index });
+            }
+            if let Measure::TruncatedGaussian { k_sigma } = input.measure {
+                if !k_sigma.is_finite() {
+                    return Err(TableError::NonFinite {
+                        field: Field::InputKSigma(index),
+                    });
+                }
+                if k_sigma <= 0.0 || k_sigma > MAX_K_SIGMA {
+                    return Err(TableError::OutOfRange {
+                        field: Field::InputKSigma(index),
+                    });
+                }
+            }
+        }
+        for (index, output) in (0u8..).zip(self.outputs.iter()) {
+            if !output.error_bound.finite() {
+                return Err(TableError::NonFinite {
+                    field: Field::OutputErrorBound(index),
+                });
+            }
+            if output.error_bound < S::default() {
+                return Err(TableError::OutOfRange {
+                    field: Field::OutputErrorBound(index),
+                });
+            }
+        }
+        for (term, row) in (0u16..).zip(self.coefficients.chunks_exact(m)) {
+            for (output, value) in (0u8..).zip(row.iter()) {
+                if !value.finite() {
+                    return Err(TableError::NonFinite {
+                        field: Field::Coefficient { term, output },
+                    });
+                }
+            }
+        }
+        for (term, index) in (0u16..).zip(self.multi_indices.chunks_exact(d)) {
+            if let Some(input) = index.iter().position(|&k| k > self.max_degree) {
+                return Err(TableError::IndexBeyondDegree {
+                    term,
+                    input: u8::try_from(input).unwrap_or(u8::MAX),
+                });
+            }
+        }
+        // Quadratic, with an early exit per pair: at 1,600 terms about 1.3 M
+        // comparisons, done once per upload. Sorting would need a scratch
+        // permutation the size of the table.
+        for (second, later) in (0u16..).zip(self.multi_indices.chunks_exact(d)) {
+            let earlier = self.multi_indices.chunks_exact(d).take(usize::from(second));
+            if let Some(first) = (0u16..).zip(earlier).find(|(_, e)| *e == later) {
+                return Err(TableError::DuplicateMultiIndex {
+                    first: first.0,
+                    second,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl TablePayload for SurrogateTable<f32> {
+    const KIND: TableKind = TableKind::Surrogate;
+
+    fn check_declared_dimensions(payload: &[u8]) -> Result<(), TableError> {
+        let (declared, _) = postcard::take_from_bytes::<DeclaredDimensions>(payload)
+            .map_err(|_| TableError::PayloadMalformed)?;
+        check_dimensions(
+            usize::from(declared.n_inputs),
+            usize::from(declared.n_outputs),
+            usize::from(declared.n_terms),
+            usize::from(declared.max_degree),
+        )
+    }
+
+    fn validate(&self) -> Result<(), TableError> {
+        self.check()
+    }
+}
