@@ -3,7 +3,7 @@
 use crate::header::TableKind;
 
 /// A dimension of a table that has a compile-time capacity.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Dimension {
     /// Number of surrogate inputs.
@@ -23,7 +23,7 @@ pub enum Dimension {
 }
 
 /// A field of a table whose value can be invalid.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Field {
     /// Lower bound of input `index`'s box.
@@ -67,7 +67,7 @@ pub enum Field {
 
 /// Why an image was refused by [`decode`](crate::decode) or could not be
 /// written by [`encode`](crate::encode).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum TableError {
     /// Fewer bytes than a header and a CRC.

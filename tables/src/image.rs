@@ -83,16 +83,18 @@ pub fn encode<T: TablePayload>(
 
 /// Write bytes `[offset, offset + out.len())` of the image of `table` into
 /// `out` (bytes past the image end are left untouched); returns the whole
-/// image length. Lets a decoded table be dumped chunk by chunk without a
-/// buffer for the whole image.
+/// image length. Lets a stored table be dumped chunk by chunk without a
+/// buffer for the whole image. It does not re-validate `table` (that is
+/// quadratic in the term count): use it for tables that were validated on
+/// the way in; [`encode`] validates.
 pub fn encode_window<T: TablePayload>(
     meta: &TableMeta,
     table: &T,
     offset: usize,
     out: &mut [u8],
 ) -> Result<usize, TableError> {
-    let len = encoded_len(table)?;
-    let payload = saturating_u32(len - HEADER_LEN - TRAILER_LEN);
+    let payload = payload_len(table)?;
+    let len = HEADER_LEN + payload as usize + TRAILER_LEN;
     let mut sink = Sink::new(SinkMode::Window {
         out,
         window_start: offset,

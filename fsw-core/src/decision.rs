@@ -1,0 +1,439 @@
+//! Go/no-go landing predicates at the two decision points.
+//!
+//! Inputs: the navigated state (the surrogate inputs whose role is
+//! [`InputRole::Navigated`], in table order) and the active tables. The
+//! decision conditions the surrogate on the navigated state, computes the
+//! landing statistics in closed form and the settle probability by
+//! quasi-Monte Carlo, adds the surrogate's stored error bounds as margin,
+//! and compares with the limits. It never extrapolates: any navigated input
+//! outside the surrogate's box is a NO-GO.
+//!
+//! Conservative margins (e_o = stored error bound of output o,
+//! e_r = |(e_x, e_y, e_z)|):
+//! - miss distance: |E[r̂] − r_target| + e_r ≤ max_miss;
+//! - mean touchdown speed and impact angle: E[ŷ] + e ≤ max;
+//! - footprint: 3 (√λ_max(Σ̂_r) + e_r) ≤ max (the standard deviation of the
+//!   surrogate error along any direction is at most e_r);
+//! - settle: a sample counts as settled only if
+//!   v̂ + e_v + e_boundary + L·e_θ ≤ v_max(θ̂), with L a Markov bound of
+//!   |dv_max/dθ| and θ̂ inside the boundary's interval.
+//!
+//! Every comparison is `predicted + margin ≤ limit` (≥ for the settle
+//! probability): a value exactly on the limit is a GO.
+
+use crate::chebyshev::{derivative_bound, series};
+use crate::measure::{Marginal, inverse_cdf};
+use crate::moments::moments_with_marginals;
+use crate::sobol::Sobol;
+use crate::store::TableStore;
+use crate::surrogate::SurrogateView;
+use serde::{Deserialize, Serialize};
+use tables::capacity::{MAX_INPUTS, MAX_OUTPUTS};
+use tables::{InputRole, LimitsTable, SettleBoundaryTable, SurrogateTable};
+
+/// The two decision points; the value is the id of the limits table used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum DecisionPoint {
+    /// Before the lander is released from the mothership.
+    Deployment,
+    /// Before the braking burn.
+    Braking,
+}
+
+impl DecisionPoint {
+    /// Id of the limits table for this point.
+    pub fn limits_id(self) -> u16 {
+        match self {
+            DecisionPoint::Deployment => 0,
+            DecisionPoint::Braking => 1,
+        }
+    }
+}
+
+/// The set of reasons for a NO-GO (empty = GO), as bit flags.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Reasons(pub u32);
+
+impl Reasons {
+    /// No active limits table for the decision point.
+    pub const NO_LIMITS: Reasons = Reasons(1 << 0);
+    /// No active surrogate with the id the limits name.
+    pub const NO_SURROGATE: Reasons = Reasons(1 << 1);
+    /// No active settle boundary with the id the limits name.
+    pub const NO_SETTLE_BOUNDARY: Reasons = Reasons(1 << 2);
+    /// The tables do not fit together (an output index past the
+    /// surrogate's outputs, or a surrogate the evaluator cannot take).
+    pub const TABLE_MISMATCH: Reasons = Reasons(1 << 3);
+    /// The navigated state has a different length than the surrogate's
+    /// navigated inputs.
+    pub const INPUT_COUNT: Reasons = Reasons(1 << 4);
+    /// A navigated input is NaN or infinite.
+    pub const NON_FINITE_INPUT: Reasons = Reasons(1 << 5);
+    /// A navigated input is outside the surrogate's box.
+    pub const INPUT_OUTSIDE_BOX: Reasons = Reasons(1 << 6);
+    /// The predicted statistics are not finite.
+    pub const NUMERICAL_FAILURE: Reasons = Reasons(1 << 7);
+    /// Miss distance over the limit.
+    pub const MISS_DISTANCE: Reasons = Reasons(1 << 8);
+    /// Mean touchdown speed over the limit.
+    pub const MEAN_TOUCHDOWN_SPEED: Reasons = Reasons(1 << 9);
+    /// Mean impact angle over the limit.
+    pub const MEAN_IMPACT_ANGLE: Reasons = Reasons(1 << 10);
+    /// 3σ footprint over the limit.
+    pub const FOOTPRINT: Reasons = Reasons(1 << 11);
+    /// Settle probability under the requirement.
+    pub const SETTLE_PROBABILITY: Reasons = Reasons(1 << 12);
+
+    /// No reason.
+    pub const NONE: Reasons = Reasons(0);
+
+    /// Whether every flag of `other` is set.
+    pub fn contains(self, other: Reasons) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// Whether no flag is set.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    fn insert(&mut self, other: Reasons) {
+        self.0 |= other.0;
+    }
+}
+
+/// The predicted landing statistics (surrogate values, before margins).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Statistics {
+    /// Mean landing position (m).
+    pub mean_landing_position_m: [f32; 3],
+    /// Distance from the mean landing position to the target (m).
+    pub miss_distance_m: f32,
+    /// Mean touchdown speed (m/s).
+    pub mean_touchdown_speed_m_s: f32,
+    /// Mean impact angle (deg).
+    pub mean_impact_angle_deg: f32,
+    /// 3 √λ_max of the landing-position covariance (m).
+    pub footprint_3sigma_m: f32,
+    /// Fraction of quasi-Monte Carlo samples that settle (conservatively).
+    pub settle_probability: f32,
+    /// Samples used for the settle probability.
+    pub samples: u16,
+}
+
+/// Margins to each limit after the error bounds are added: positive (or
+/// zero) means the limit holds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Margins {
+    /// max_miss − (miss + e_r) (m).
+    pub miss_distance_m: f32,
+    /// max_speed − (mean speed + e_v) (m/s).
+    pub touchdown_speed_m_s: f32,
+    /// max_angle − (mean angle + e_θ) (deg).
+    pub impact_angle_deg: f32,
+    /// max_footprint − 3(σ + e_r) (m).
+    pub footprint_3sigma_m: f32,
+    /// settle probability − required probability.
+    pub settle_probability: f32,
+}
+
+/// A go/no-go decision with everything telemetry needs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Decision {
+    /// Where it was taken.
+    pub point: DecisionPoint,
+    /// GO exactly when `reasons` is empty.
+    pub go: bool,
+    /// Every reason for a NO-GO.
+    pub reasons: Reasons,
+    /// Predicted statistics, when the tables and inputs allowed computing
+    /// them.
+    pub statistics: Option<Statistics>,
+    /// Margins to the limits, with the statistics.
+    pub margins: Option<Margins>,
+}
+
+/// Largest eigenvalue of a symmetric 3×3 matrix (closed form, Smith 1961).
+pub fn largest_eigenvalue_symmetric3(a: [[f32; 3]; 3]) -> f32 {
+    let [[a00, a01, a02], [_, a11, a12], [_, _, a22]] = a;
+    let off = a01 * a01 + a02 * a02 + a12 * a12;
+    if off == 0.0 {
+        return a00.max(a11).max(a22);
+    }
+    let q = (a00 + a11 + a22) / 3.0;
+    let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
+    let p = libm::sqrtf((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0);
+    if p.is_nan() || p <= 0.0 {
+        return q;
+    }
+    let det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+        + a02 * (a01 * a12 - b11 * a02);
+    let r = (det / (p * p * p) / 2.0).clamp(-1.0, 1.0);
+    let phi = libm::acosf(r) / 3.0;
+    q + 2.0 * p * libm::cosf(phi)
+}
+
+/// Take the decision at `point` for the navigated state `navigated` with
+/// the store's active tables.
+pub fn decide(store: &TableStore, point: DecisionPoint, navigated: &[f32]) -> Decision {
+    let mut reasons = input_reasons(navigated);
+    let no_go = |reasons| Decision {
+        point,
+        go: false,
+        reasons,
+        statistics: None,
+        margins: None,
+    };
+    let Some(limits) = store.active_limits(point.limits_id()) else {
+        reasons.insert(Reasons::NO_LIMITS);
+        return no_go(reasons);
+    };
+    let limits = &limits.table;
+    let surrogate = store.active_surrogate(limits.surrogate_id);
+    let boundary = store.active_settle_boundary(limits.settle_boundary_id);
+    if surrogate.is_none() {
+        reasons.insert(Reasons::NO_SURROGATE);
+    }
+    if boundary.is_none() {
+        reasons.insert(Reasons::NO_SETTLE_BOUNDARY);
+    }
+    let (Some(surrogate), Some(boundary)) = (surrogate, boundary) else {
+        return no_go(reasons);
+    };
+    evaluate_decision(
+        point,
+        &surrogate.table,
+        limits,
+        &boundary.table,
+        navigated,
+        reasons,
+    )
+}
+
+/// The decision from explicit tables (the store-free core of [`decide`]).
+pub fn decide_with_tables(
+    point: DecisionPoint,
+    surrogate: &SurrogateTable<f32>,
+    limits: &LimitsTable,
+    boundary: &SettleBoundaryTable,
+    navigated: &[f32],
+) -> Decision {
+    let reasons = input_reasons(navigated);
+    evaluate_decision(point, surrogate, limits, boundary, navigated, reasons)
+}
+
+/// Reasons found in the navigated state alone.
+fn input_reasons(navigated: &[f32]) -> Reasons {
+    if navigated.iter().any(|v| !v.is_finite()) {
+        Reasons::NON_FINITE_INPUT
+    } else {
+        Reasons::NONE
+    }
+}
+
+fn evaluate_decision(
+    point: DecisionPoint,
+    surrogate: &SurrogateTable<f32>,
+    limits: &LimitsTable,
+    boundary: &SettleBoundaryTable,
+    navigated: &[f32],
+    mut reasons: Reasons,
+) -> Decision {
+    let no_go = |reasons| Decision {
+        point,
+        go: false,
+        reasons,
+        statistics: None,
+        margins: None,
+    };
+    let Ok(view) = SurrogateView::of_table(surrogate) else {
+        reasons.insert(Reasons::TABLE_MISMATCH);
+        return no_go(reasons);
+    };
+    let m = view.n_outputs();
+    if limits.output_indices().iter().any(|&o| usize::from(o) >= m) {
+        reasons.insert(Reasons::TABLE_MISMATCH);
+    }
+    // Marginals: navigated inputs fixed at the mapped navigation solution,
+    // the others over their measure.
+    let mut marginals = [Marginal::Fixed(0.0f32); MAX_INPUTS];
+    let mut navigated_values = navigated.iter();
+    let mut navigated_count = 0usize;
+    for (k, (marginal, spec)) in marginals.iter_mut().zip(view.inputs()).enumerate() {
+        *marginal = match spec.role {
+            InputRole::Uncertain => Marginal::Measure(spec.measure),
+            InputRole::Navigated => {
+                navigated_count += 1;
+                match navigated_values.next() {
+                    Some(&x) if x.is_finite() => match view.map_input(k, x) {
+                        Ok(t) => Marginal::Fixed(t),
+                        Err(_) => {
+                            reasons.insert(Reasons::INPUT_OUTSIDE_BOX);
+                            Marginal::Fixed(0.0)
+                        }
+                    },
+                    _ => Marginal::Fixed(0.0),
+                }
+            }
+        };
+    }
+    if navigated_count != navigated.len() {
+        reasons.insert(Reasons::INPUT_COUNT);
+    }
+    if !reasons.is_empty() {
+        return no_go(reasons);
+    }
+    let d = view.n_inputs();
+    let marginals = marginals.get(..d).unwrap_or(&[]);
+    let moments = moments_with_marginals(&view, marginals);
+
+    let output = |o: u8| usize::from(o);
+    let error_bound = |o: u8| {
+        surrogate
+            .outputs
+            .get(output(o))
+            .map_or(f32::INFINITY, |spec| spec.error_bound)
+    };
+    let mean = |o: u8| moments.mean.get(output(o)).copied().unwrap_or(f32::NAN);
+    let [px, py, pz] = limits.landing_position_outputs;
+    let mean_position = [mean(px), mean(py), mean(pz)];
+    let mut position_covariance = [[0.0f32; 3]; 3];
+    for (row, &a) in position_covariance
+        .iter_mut()
+        .zip(&limits.landing_position_outputs)
+    {
+        for (entry, &b) in row.iter_mut().zip(&limits.landing_position_outputs) {
+            *entry = moments
+                .covariance
+                .get(output(a))
+                .and_then(|r| r.get(output(b)))
+                .copied()
+                .unwrap_or(f32::NAN);
+        }
+    }
+    let position_error = libm::sqrtf(
+        error_bound(px) * error_bound(px)
+            + error_bound(py) * error_bound(py)
+            + error_bound(pz) * error_bound(pz),
+    );
+    let miss = {
+        let [tx, ty, tz] = limits.target_site_m;
+        let [mx, my, mz] = mean_position;
+        libm::sqrtf((mx - tx) * (mx - tx) + (my - ty) * (my - ty) + (mz - tz) * (mz - tz))
+    };
+    let sigma = libm::sqrtf(largest_eigenvalue_symmetric3(position_covariance).max(0.0));
+    let speed = mean(limits.touchdown_speed_output);
+    let angle = mean(limits.impact_angle_output);
+
+    let (settled, samples) = settle_fraction(&view, marginals, limits, boundary, error_bound);
+    let statistics = Statistics {
+        mean_landing_position_m: mean_position,
+        miss_distance_m: miss,
+        mean_touchdown_speed_m_s: speed,
+        mean_impact_angle_deg: angle,
+        footprint_3sigma_m: 3.0 * sigma,
+        settle_probability: settled,
+        samples,
+    };
+    let margins = Margins {
+        miss_distance_m: limits.max_miss_distance_m - (miss + position_error),
+        touchdown_speed_m_s: limits.max_mean_touchdown_speed_m_s
+            - (speed + error_bound(limits.touchdown_speed_output)),
+        impact_angle_deg: limits.max_mean_impact_angle_deg
+            - (angle + error_bound(limits.impact_angle_output)),
+        footprint_3sigma_m: limits.max_footprint_3sigma_m - 3.0 * (sigma + position_error),
+        settle_probability: settled - limits.min_settle_probability,
+    };
+    let all_finite = mean_position.iter().all(|v| v.is_finite())
+        && [miss, sigma, speed, angle, settled]
+            .iter()
+            .all(|v| v.is_finite())
+        && position_covariance.iter().flatten().all(|v| v.is_finite());
+    if !all_finite {
+        reasons.insert(Reasons::NUMERICAL_FAILURE);
+    }
+    // A NaN margin is a violation too.
+    for (margin, reason) in [
+        (margins.miss_distance_m, Reasons::MISS_DISTANCE),
+        (margins.touchdown_speed_m_s, Reasons::MEAN_TOUCHDOWN_SPEED),
+        (margins.impact_angle_deg, Reasons::MEAN_IMPACT_ANGLE),
+        (margins.footprint_3sigma_m, Reasons::FOOTPRINT),
+        (margins.settle_probability, Reasons::SETTLE_PROBABILITY),
+    ] {
+        if margin.is_nan() || margin < 0.0 {
+            reasons.insert(reason);
+        }
+    }
+    Decision {
+        point,
+        go: reasons.is_empty(),
+        reasons,
+        statistics: Some(statistics),
+        margins: Some(margins),
+    }
+}
+
+/// Fraction of quasi-Monte Carlo samples of the uncertain inputs whose
+/// predicted touchdown settles, conservatively (see the module docs).
+fn settle_fraction(
+    view: &SurrogateView<'_, f32>,
+    marginals: &[Marginal<f32>],
+    limits: &LimitsTable,
+    boundary: &SettleBoundaryTable,
+    error_bound: impl Fn(u8) -> f32,
+) -> (f32, u16) {
+    let sobol = Sobol::new();
+    let (lo, hi) = (boundary.impact_angle_lo_deg, boundary.impact_angle_hi_deg);
+    let half_width = (hi - lo) / 2.0;
+    let slope_bound = derivative_bound(&boundary.coefficients_m_s) / half_width;
+    let margin = error_bound(limits.touchdown_speed_output)
+        + boundary.error_bound_m_s
+        + slope_bound * error_bound(limits.impact_angle_output);
+    let speed_output = usize::from(limits.touchdown_speed_output);
+    let angle_output = usize::from(limits.impact_angle_output);
+    let mut t = [0.0f32; MAX_INPUTS];
+    let mut out = [0.0f32; MAX_OUTPUTS];
+    let mut settled = 0u32;
+    let samples = limits.sample_count;
+    for index in 0..u32::from(samples) {
+        let mut sobol_dimension = 0;
+        for (value, marginal) in t.iter_mut().zip(marginals) {
+            *value = match marginal {
+                Marginal::Fixed(fixed) => *fixed,
+                Marginal::Measure(measure) => {
+                    let u = sobol.point::<f32>(index, sobol_dimension).unwrap_or(0.5);
+                    sobol_dimension += 1;
+                    inverse_cdf(*measure, u)
+                }
+            };
+        }
+        let inputs = t.get(..marginals.len()).unwrap_or(&[]);
+        if view.evaluate_unit(inputs, &mut out).is_err() {
+            continue;
+        }
+        let (Some(&speed), Some(&angle)) = (out.get(speed_output), out.get(angle_output)) else {
+            continue;
+        };
+        if !(angle >= lo && angle <= hi) {
+            continue;
+        }
+        let v_max = series(
+            &boundary.coefficients_m_s,
+            (angle - lo - half_width) / half_width,
+        );
+        if speed + margin <= v_max {
+            settled += 1;
+        }
+    }
+    let fraction = if samples == 0 {
+        0.0
+    } else {
+        settled as f32 / f32::from(samples)
+    };
+    (fraction, samples)
+}

@@ -1,0 +1,37 @@
+//! The flight core: evaluates precomputed multivariate Chebyshev surrogates,
+//! computes their moments, takes the go/no-go landing decisions, and accepts
+//! table uploads safely.
+//!
+//! It is `no_std`, never allocates, keeps every buffer at a capacity fixed
+//! at compile time, and never panics from its public API (no `unwrap`,
+//! unchecked indexing or panicking arithmetic): every failure is a typed
+//! error value. Arithmetic is generic over [`Real`] (`f32` on board, `f64`
+//! on the ground); [`SurrogateView::evaluate`] is the one surrogate
+//! evaluator of the whole project.
+//!
+//! - [`surrogate`]: the evaluator; [`chebyshev`]: 1-D recurrences.
+//! - [`moments`], [`measure`]: closed-form mean/covariance and conditioning.
+//! - [`sobol`]: the quasi-Monte Carlo sequence.
+//! - [`decision`]: the go/no-go predicates.
+//! - [`store`]: active/staging table slots and the uplink state machine.
+//! - [`link`]: command/telemetry frames (postcard + CRC-32 + COBS).
+
+#![no_std]
+
+#[cfg(test)]
+extern crate std;
+
+pub mod chebyshev;
+pub mod decision;
+pub mod link;
+pub mod measure;
+pub mod moments;
+pub mod real;
+pub mod sobol;
+pub mod store;
+pub mod surrogate;
+
+pub use decision::{Decision, DecisionPoint, Reasons, decide, decide_with_tables};
+pub use real::Real;
+pub use store::{TableKey, TableStore, UplinkError, UplinkState};
+pub use surrogate::{EvalError, SurrogateView};

@@ -1,0 +1,223 @@
+//! Commands and telemetry on the serial link, and the handler that applies
+//! commands to the table store.
+//!
+//! A frame is `COBS(postcard(message) ‖ CRC-32(postcard(message)) LE) ‖ 0x00`:
+//! postcard for the structure, a CRC-32/ISO-HDLC to catch corruption, COBS
+//! so that 0x00 only ever delimits frames. Encoding and decoding use fixed
+//! buffers of at most [`MAX_FRAME_LEN`] bytes.
+
+use crate::decision::{Decision, DecisionPoint, decide};
+use crate::store::{DumpChunk, TableKey, TableStore, UplinkError, UplinkState};
+use heapless::Vec;
+use serde::{Deserialize, Serialize};
+use tables::capacity::MAX_INPUTS;
+use tables::{TableHeader, TableMeta};
+
+/// Largest data field of a chunk or dump message.
+pub const MAX_CHUNK_LEN: usize = 256;
+/// Largest postcard message (a chunk or dump with its fields, or a
+/// decision).
+pub const MAX_MESSAGE_LEN: usize = MAX_CHUNK_LEN + 64;
+/// Largest frame on the wire, including the CRC, COBS overhead and the
+/// terminating zero.
+pub const MAX_FRAME_LEN: usize = cobs::max_encoding_length(MAX_MESSAGE_LEN + 4) + 1;
+
+/// A command from the ground.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Command<'a> {
+    /// Open an upload of `total` bytes into slot `key`.
+    Begin {
+        /// Target slot.
+        key: TableKey,
+        /// Image length in bytes.
+        total: u32,
+    },
+    /// Image bytes at `offset`.
+    Chunk {
+        /// Offset of `data[0]` in the image.
+        offset: u32,
+        /// Up to [`MAX_CHUNK_LEN`] bytes.
+        #[serde(borrow)]
+        data: &'a [u8],
+    },
+    /// Validate the assembled image into staging.
+    Commit,
+    /// Make the committed table of `key` active.
+    Activate {
+        /// Slot.
+        key: TableKey,
+    },
+    /// Drop the open or committed upload.
+    Abort,
+    /// Read `len` bytes of the active image of `key` from `offset`.
+    Dump {
+        /// Slot.
+        key: TableKey,
+        /// First byte.
+        offset: u32,
+        /// Bytes wanted (at most [`MAX_CHUNK_LEN`] are returned).
+        len: u16,
+    },
+    /// Report the uplink state and the active table of `key`.
+    Status {
+        /// Slot.
+        key: TableKey,
+    },
+    /// Take a go/no-go decision.
+    Decide {
+        /// Decision point.
+        point: DecisionPoint,
+        /// Navigated inputs, in the surrogate's order.
+        navigated: Vec<f32, MAX_INPUTS>,
+    },
+}
+
+/// A reply to the ground.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Telemetry<'a> {
+    /// The command was applied.
+    Ack,
+    /// `Commit` succeeded; the header of the staged table.
+    Committed(TableHeader),
+    /// The command was refused; nothing changed except as the uplink rules
+    /// say (a refused commit discards the upload).
+    Nak(UplinkError),
+    /// Dumped image bytes.
+    DumpData {
+        /// Where the bytes are.
+        chunk: DumpChunk,
+        /// The bytes.
+        #[serde(borrow)]
+        data: &'a [u8],
+    },
+    /// Uplink state and the slot's active table.
+    Status {
+        /// Uplink state.
+        state: UplinkState,
+        /// The slot's active table, if any.
+        active: Option<TableMeta>,
+    },
+    /// A decision.
+    Decision(Decision),
+    /// A frame could not be decoded.
+    FrameRejected(FrameError),
+}
+
+/// Why a frame could not be built or read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum FrameError {
+    /// The message does not fit the frame buffers.
+    TooLong,
+    /// The output buffer is too small.
+    BufferTooSmall,
+    /// Fewer bytes than a CRC, or no terminating zero.
+    TooShort,
+    /// The COBS encoding is broken.
+    Cobs,
+    /// The CRC does not match.
+    Crc,
+    /// The message does not parse.
+    Payload,
+}
+
+/// Encode `message` as a frame into `out`; returns the frame length
+/// (terminating zero included).
+pub fn encode_frame<T: Serialize>(message: &T, out: &mut [u8]) -> Result<usize, FrameError> {
+    let mut raw = [0u8; MAX_MESSAGE_LEN + 4];
+    let used = postcard::to_slice(message, raw.get_mut(..MAX_MESSAGE_LEN).unwrap_or(&mut []))
+        .map_err(|_| FrameError::TooLong)?
+        .len();
+    let crc = tables::crc32(raw.get(..used).unwrap_or(&[]));
+    raw.get_mut(used..used + 4)
+        .ok_or(FrameError::TooLong)?
+        .copy_from_slice(&crc.to_le_bytes());
+    let encoded = cobs::try_encode(raw.get(..used + 4).unwrap_or(&[]), out)
+        .map_err(|_| FrameError::BufferTooSmall)?;
+    *out.get_mut(encoded).ok_or(FrameError::BufferTooSmall)? = 0;
+    Ok(encoded + 1)
+}
+
+/// Decode a frame (with or without its terminating zero) in place and parse
+/// its message, which may borrow from `frame`.
+pub fn decode_frame<'a, T: Deserialize<'a>>(frame: &'a mut [u8]) -> Result<T, FrameError> {
+    let body_len = match frame.split_last() {
+        Some((0, _)) => frame.len() - 1,
+        Some(_) => frame.len(),
+        None => return Err(FrameError::TooShort),
+    };
+    let body = frame.get_mut(..body_len).ok_or(FrameError::TooShort)?;
+    if body.contains(&0) {
+        return Err(FrameError::Cobs);
+    }
+    let decoded = cobs::decode_in_place(body).map_err(|_| FrameError::Cobs)?;
+    let body: &'a [u8] = body.get(..decoded).ok_or(FrameError::Cobs)?;
+    if body.len() < 4 {
+        return Err(FrameError::TooShort);
+    }
+    let (message, crc) = body.split_at(body.len() - 4);
+    let mut stored = [0u8; 4];
+    stored.copy_from_slice(crc);
+    if u32::from_le_bytes(stored) != tables::crc32(message) {
+        return Err(FrameError::Crc);
+    }
+    postcard::from_bytes(message).map_err(|_| FrameError::Payload)
+}
+
+/// Apply one command frame to `store` and write the reply frame into
+/// `reply` (at least [`MAX_FRAME_LEN`] bytes); returns the reply length.
+pub fn handle_frame(
+    store: &mut TableStore,
+    frame: &mut [u8],
+    reply: &mut [u8],
+) -> Result<usize, FrameError> {
+    let mut dump = [0u8; MAX_CHUNK_LEN];
+    let telemetry = match decode_frame::<Command<'_>>(frame) {
+        Ok(command) => handle_command(store, &command, &mut dump),
+        Err(error) => Telemetry::FrameRejected(error),
+    };
+    encode_frame(&telemetry, reply)
+}
+
+/// Apply one command to `store`; `dump` receives dumped bytes.
+pub fn handle_command<'d>(
+    store: &mut TableStore,
+    command: &Command<'_>,
+    dump: &'d mut [u8; MAX_CHUNK_LEN],
+) -> Telemetry<'d> {
+    let ack = |result: Result<(), UplinkError>| match result {
+        Ok(()) => Telemetry::Ack,
+        Err(error) => Telemetry::Nak(error),
+    };
+    match command {
+        Command::Begin { key, total } => ack(store.begin(*key, *total)),
+        Command::Chunk { offset, data } => ack(store.chunk(*offset, data)),
+        Command::Commit => match store.commit() {
+            Ok(header) => Telemetry::Committed(header),
+            Err(error) => Telemetry::Nak(error),
+        },
+        Command::Activate { key } => ack(store.activate(*key)),
+        Command::Abort => {
+            store.abort();
+            Telemetry::Ack
+        }
+        Command::Dump { key, offset, len } => {
+            let wanted = usize::from(*len).min(MAX_CHUNK_LEN);
+            let window = dump.get_mut(..wanted).unwrap_or(&mut []);
+            match store.dump(*key, *offset, window) {
+                Ok(chunk) => Telemetry::DumpData {
+                    chunk,
+                    data: dump.get(..chunk.len as usize).unwrap_or(&[]),
+                },
+                Err(error) => Telemetry::Nak(error),
+            }
+        }
+        Command::Status { key } => Telemetry::Status {
+            state: store.state(),
+            active: store.active_meta(*key),
+        },
+        Command::Decide { point, navigated } => {
+            Telemetry::Decision(decide(store, *point, navigated))
+        }
+    }
+}

@@ -1,0 +1,156 @@
+//! Mean and covariance of a surrogate's outputs in closed form from its
+//! coefficients (model.md §4).
+//!
+//! With g_i = E[T_i(ξ)] and G_ij = E[T_i(ξ) T_j(ξ)] over the multi-indices,
+//! both factor over inputs into 1-D Chebyshev moments μ_k[n] = E[T_n(t_k)]:
+//! g_i = Π_k μ_k[i_k] and, by T_a T_b = (T_{a+b} + T_{|a−b|})/2,
+//! G_ij = Π_k (μ_k[i_k + j_k] + μ_k[|i_k − j_k|]) / 2. Then
+//! mean = Cᵀ g and Σ = Cᵀ (G − g gᵀ) C. Conditioning fixes known inputs:
+//! their μ_k[n] = T_n(t̂_k), for which the same formulas hold exactly.
+
+use crate::measure::{Marginal, chebyshev_moments};
+use crate::real::Real;
+use crate::surrogate::{EvalError, SurrogateView};
+use tables::capacity::{MAX_DEGREE, MAX_INPUTS, MAX_OUTPUTS};
+
+/// Length of each 1-D moment sequence: degrees 0 ..= 2·MAX_DEGREE.
+pub const MOMENT_LEN: usize = 2 * MAX_DEGREE + 1;
+
+/// Mean and covariance of the outputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moments<S> {
+    /// Number of valid outputs m.
+    pub n_outputs: usize,
+    /// Mean of each output (first m entries valid).
+    pub mean: [S; MAX_OUTPUTS],
+    /// Covariance (upper-left m × m block valid, symmetric).
+    pub covariance: [[S; MAX_OUTPUTS]; MAX_OUTPUTS],
+}
+
+impl<S: Real> Moments<S> {
+    /// Standard deviation of output `o` (NaN if `o` is out of range).
+    pub fn std_dev(&self, o: usize) -> S {
+        self.covariance
+            .get(o)
+            .and_then(|row| row.get(o))
+            .map_or(S::nan(), |v| v.max(S::zero()).sqrt())
+    }
+}
+
+/// 1-D moment sequences of each input.
+type MomentTable<S> = [[S; MOMENT_LEN]; MAX_INPUTS];
+
+/// Moments under each input's own measure (nothing fixed).
+pub fn moments<S: Real>(view: &SurrogateView<'_, S>) -> Result<Moments<S>, EvalError> {
+    let free = [None; MAX_INPUTS];
+    conditional_moments(view, free.get(..view.n_inputs()).unwrap_or(&[]))
+}
+
+/// Moments with the inputs `fixed[k] = Some(x)` fixed at physical value x
+/// (known) and the others (`None`) integrated over their measure.
+pub fn conditional_moments<S: Real>(
+    view: &SurrogateView<'_, S>,
+    fixed: &[Option<S>],
+) -> Result<Moments<S>, EvalError> {
+    let d = view.n_inputs();
+    if fixed.len() != d {
+        return Err(EvalError::InputLength {
+            expected: u8::try_from(d).unwrap_or(u8::MAX),
+        });
+    }
+    let mut marginals = [Marginal::Fixed(S::zero()); MAX_INPUTS];
+    for (k, ((marginal, value), spec)) in marginals
+        .iter_mut()
+        .zip(fixed)
+        .zip(view.inputs())
+        .enumerate()
+    {
+        *marginal = match value {
+            Some(x) => Marginal::Fixed(view.map_input(k, *x)?),
+            None => Marginal::Measure(spec.measure),
+        };
+    }
+    Ok(moments_with_marginals(
+        view,
+        marginals.get(..d).unwrap_or(&[]),
+    ))
+}
+
+/// Moments with an explicit marginal per input (d entries).
+pub fn moments_with_marginals<S: Real>(
+    view: &SurrogateView<'_, S>,
+    marginals: &[Marginal<S>],
+) -> Moments<S> {
+    let len = (2 * view.max_degree() + 1).min(MOMENT_LEN);
+    let mut table: MomentTable<S> = [[S::zero(); MOMENT_LEN]; MAX_INPUTS];
+    for (row, marginal) in table.iter_mut().zip(marginals) {
+        chebyshev_moments(*marginal, row.get_mut(..len).unwrap_or(&mut []));
+    }
+    let m = view.n_outputs().min(MAX_OUTPUTS);
+    let mut result = Moments {
+        n_outputs: m,
+        mean: [S::zero(); MAX_OUTPUTS],
+        covariance: [[S::zero(); MAX_OUTPUTS]; MAX_OUTPUTS],
+    };
+    let half = S::of(0.5);
+    let at = |row: &[S; MOMENT_LEN], n: usize| row.get(n).copied().unwrap_or(S::zero());
+    let basis_mean = |index: &[u8]| {
+        index
+            .iter()
+            .zip(table.iter())
+            .fold(S::one(), |p, (&n, row)| p * at(row, usize::from(n)))
+    };
+    for (i, (index_i, coefficients_i)) in view.terms().enumerate() {
+        let g_i = basis_mean(index_i);
+        for (mean, &c) in result.mean.iter_mut().zip(coefficients_i) {
+            *mean = *mean + c * g_i;
+        }
+        for (j, (index_j, coefficients_j)) in view.terms().take(i + 1).enumerate() {
+            let g_j = basis_mean(index_j);
+            let gram = index_i.iter().zip(index_j).zip(table.iter()).fold(
+                S::one(),
+                |p, ((&a, &b), row)| {
+                    let (a, b) = (usize::from(a), usize::from(b));
+                    p * (at(row, a + b) + at(row, a.abs_diff(b))) * half
+                },
+            );
+            let h = gram - g_i * g_j;
+            if h == S::zero() {
+                continue;
+            }
+            let diagonal = i == j;
+            for (a, row) in result.covariance.iter_mut().enumerate().take(m) {
+                let (Some(&ci_a), Some(&cj_a)) = (coefficients_i.get(a), coefficients_j.get(a))
+                else {
+                    continue;
+                };
+                for (b, entry) in row.iter_mut().enumerate().take(m).skip(a) {
+                    let (Some(&ci_b), Some(&cj_b)) = (coefficients_i.get(b), coefficients_j.get(b))
+                    else {
+                        continue;
+                    };
+                    let weight = if diagonal {
+                        ci_a * ci_b
+                    } else {
+                        ci_a * cj_b + cj_a * ci_b
+                    };
+                    *entry = *entry + h * weight;
+                }
+            }
+        }
+    }
+    for a in 0..m {
+        for b in 0..a {
+            let upper = result
+                .covariance
+                .get(b)
+                .and_then(|row| row.get(a))
+                .copied()
+                .unwrap_or(S::zero());
+            if let Some(lower) = result.covariance.get_mut(a).and_then(|row| row.get_mut(b)) {
+                *lower = upper;
+            }
+        }
+    }
+    result
+}

@@ -1,0 +1,54 @@
+//! The scalar the flight core computes in: `f32` on board (single-precision
+//! FPU), `f64` on the ground, through the same generic code.
+
+use num_traits::{Float, FloatConst};
+
+/// A floating-point scalar usable by the evaluator, moments and sampler.
+pub trait Real: Float + FloatConst + Default + core::fmt::Debug + 'static {
+    /// Convert from `f64` (rounding to nearest).
+    fn of(value: f64) -> Self;
+    /// Convert from `f32` (exact).
+    fn of_f32(value: f32) -> Self;
+    /// Convert to `f64` (exact).
+    fn to_f64_lossless(self) -> f64;
+    /// Complementary error function, erfc(x) = 1 − erf(x).
+    fn erfc(self) -> Self;
+    /// Unit roundoff of the type.
+    fn unit_roundoff() -> Self;
+}
+
+impl Real for f32 {
+    fn of(value: f64) -> Self {
+        value as f32
+    }
+    fn of_f32(value: f32) -> Self {
+        value
+    }
+    fn to_f64_lossless(self) -> f64 {
+        f64::from(self)
+    }
+    fn erfc(self) -> Self {
+        libm::erfcf(self)
+    }
+    fn unit_roundoff() -> Self {
+        f32::EPSILON / 2.0
+    }
+}
+
+impl Real for f64 {
+    fn of(value: f64) -> Self {
+        value
+    }
+    fn of_f32(value: f32) -> Self {
+        f64::from(value)
+    }
+    fn to_f64_lossless(self) -> f64 {
+        self
+    }
+    fn erfc(self) -> Self {
+        libm::erfc(self)
+    }
+    fn unit_roundoff() -> Self {
+        f64::EPSILON / 2.0
+    }
+}

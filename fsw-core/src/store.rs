@@ -1,0 +1,535 @@
+//! The table store and its uplink state machine.
+//!
+//! Each table slot (kind, id) has two buffers: the active one, read by the
+//! predicates, and a staging one. An upload is assembled in one fixed
+//! assembly buffer (`begin` → in-order `chunk`s), validated completely by
+//! `commit` into the staging buffer, and made active by `activate`, which
+//! only flips which buffer is active. Anything invalid, partial, out of
+//! order, overlapping or oversized is refused with its own [`UplinkError`],
+//! and the active table is never written by any of these steps.
+//!
+//! ```text
+//!        begin            chunk* (in order)          commit (validate)
+//! Idle ────────► Receiving ───────────────► Receiving ────────────────► Committed
+//!  ▲                 │ abort                                │ activate    │ abort
+//!  └─────────────────┴──────────────────────────────────────┴─────────────┘
+//! ```
+//! A refused chunk leaves the upload where it was (the ground resends from
+//! the expected offset); a refused commit discards the upload.
+
+use serde::{Deserialize, Serialize};
+use tables::capacity::MAX_IMAGE_LEN;
+use tables::{
+    HEADER_LEN, LimitsTable, SettleBoundaryTable, SurrogateTable, TRAILER_LEN, TableError,
+    TableHeader, TableKind, TableMeta, TablePayload,
+};
+
+/// Surrogate slots: id 0 = deployment decision, id 1 = braking decision.
+pub const SURROGATE_SLOTS: usize = 2;
+/// Limits slots: id 0 = deployment decision, id 1 = braking decision.
+pub const LIMITS_SLOTS: usize = 2;
+/// Settle-boundary slots: id 0 = smooth, 1 = nominal rocks, 2 = flat rocks.
+pub const SETTLE_BOUNDARY_SLOTS: usize = 3;
+
+/// Identifies a table slot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct TableKey {
+    /// Kind of table.
+    pub kind: TableKind,
+    /// Id within the kind.
+    pub table_id: u16,
+}
+
+impl TableKey {
+    /// Whether the store has a slot for this key.
+    pub fn exists(&self) -> bool {
+        let slots = match self.kind {
+            TableKind::Surrogate => SURROGATE_SLOTS,
+            TableKind::Limits => LIMITS_SLOTS,
+            TableKind::SettleBoundary => SETTLE_BOUNDARY_SLOTS,
+        };
+        usize::from(self.table_id) < slots
+    }
+}
+
+/// Why an uplink step or a dump was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum UplinkError {
+    /// No slot has this (kind, id).
+    UnknownTable,
+    /// `begin` or a boot load while another upload is open or committed.
+    UploadInProgress,
+    /// `chunk` or `commit` with no upload being received.
+    NoUploadInProgress,
+    /// The announced image is larger than the assembly buffer.
+    ImageTooLarge {
+        /// Announced length.
+        len: u32,
+        /// Capacity.
+        capacity: u32,
+    },
+    /// The announced image is shorter than a header and a CRC.
+    ImageTooShort {
+        /// Announced length.
+        len: u32,
+    },
+    /// A chunk starts after the next expected byte (a gap).
+    OutOfOrder {
+        /// Offset expected next.
+        expected: u32,
+        /// Offset received.
+        offset: u32,
+    },
+    /// A chunk starts before the next expected byte (overlaps data already
+    /// received).
+    Overlap {
+        /// Offset expected next.
+        expected: u32,
+        /// Offset received.
+        offset: u32,
+    },
+    /// A chunk runs past the announced image length.
+    ChunkBeyondEnd {
+        /// Announced length.
+        total: u32,
+    },
+    /// A chunk carries no bytes.
+    EmptyChunk,
+    /// `commit` before every byte arrived.
+    Incomplete {
+        /// Bytes received.
+        received: u32,
+        /// Announced length.
+        total: u32,
+    },
+    /// The image's header names another slot than the one announced.
+    HeaderMismatch,
+    /// The image failed validation (the upload is discarded).
+    Rejected(TableError),
+    /// `activate` with no committed table for this slot.
+    NothingToActivate,
+    /// `dump` of a slot that has no active table.
+    NoActiveTable,
+    /// `dump` offset at or past the end of the image.
+    DumpOutOfRange {
+        /// Image length.
+        total: u32,
+    },
+}
+
+/// Where the uplink state machine is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum UplinkState {
+    /// No upload open.
+    Idle,
+    /// Chunks are being received.
+    Receiving {
+        /// Target slot.
+        key: TableKey,
+        /// Announced image length.
+        total: u32,
+        /// Bytes received so far (the next expected offset).
+        received: u32,
+    },
+    /// A validated table waits in staging for `activate`.
+    Committed {
+        /// Target slot.
+        key: TableKey,
+        /// Its header.
+        header: TableHeader,
+    },
+}
+
+/// A validated table and what came with it.
+#[derive(Debug, Clone)]
+pub struct Installed<T> {
+    /// Identity, version, creation time, provenance.
+    pub meta: TableMeta,
+    /// Length of its image in bytes.
+    pub image_len: u32,
+    /// The table.
+    pub table: T,
+}
+
+/// Active and staging buffers of one slot.
+#[derive(Debug)]
+struct SlotPair<T> {
+    buffers: [Option<Installed<T>>; 2],
+    active: Option<usize>,
+}
+
+impl<T> SlotPair<T> {
+    const fn new() -> SlotPair<T> {
+        SlotPair {
+            buffers: [None, None],
+            active: None,
+        }
+    }
+
+    fn active(&self) -> Option<&Installed<T>> {
+        self.buffers.get(self.active?)?.as_ref()
+    }
+
+    fn staging_index(&self) -> usize {
+        match self.active {
+            Some(0) => 1,
+            _ => 0,
+        }
+    }
+
+    fn stage(&mut self, installed: Installed<T>) {
+        let staging = self.staging_index();
+        if let Some(buffer) = self.buffers.get_mut(staging) {
+            *buffer = Some(installed);
+        }
+    }
+
+    fn clear_staging(&mut self) {
+        let staging = self.staging_index();
+        if let Some(buffer) = self.buffers.get_mut(staging) {
+            *buffer = None;
+        }
+    }
+
+    /// Make the staging buffer active; false if it is empty.
+    fn activate(&mut self) -> bool {
+        let staging = self.staging_index();
+        if self.buffers.get(staging).is_some_and(Option::is_some) {
+            self.active = Some(staging);
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// All table slots, the assembly buffer and the uplink state. Its size is
+/// fixed at compile time (see the README for the figure); construct it once,
+/// e.g. as a `static`, with the `const` [`TableStore::new`].
+pub struct TableStore {
+    surrogates: [SlotPair<SurrogateTable<f32>>; SURROGATE_SLOTS],
+    limits: [SlotPair<LimitsTable>; LIMITS_SLOTS],
+    settle_boundaries: [SlotPair<SettleBoundaryTable>; SETTLE_BOUNDARY_SLOTS],
+    assembly: [u8; MAX_IMAGE_LEN],
+    state: UplinkState,
+}
+
+impl Default for TableStore {
+    fn default() -> Self {
+        TableStore::new()
+    }
+}
+
+/// Bytes written by a dump step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct DumpChunk {
+    /// Offset of the first byte written.
+    pub offset: u32,
+    /// Bytes written.
+    pub len: u32,
+    /// Length of the whole image.
+    pub total: u32,
+}
+
+fn u32_of(value: usize) -> u32 {
+    u32::try_from(value).unwrap_or(u32::MAX)
+}
+
+impl TableStore {
+    /// An empty store: no tables, no upload.
+    pub const fn new() -> TableStore {
+        TableStore {
+            surrogates: [const { SlotPair::new() }; SURROGATE_SLOTS],
+            limits: [const { SlotPair::new() }; LIMITS_SLOTS],
+            settle_boundaries: [const { SlotPair::new() }; SETTLE_BOUNDARY_SLOTS],
+            assembly: [0; MAX_IMAGE_LEN],
+            state: UplinkState::Idle,
+        }
+    }
+
+    /// Where the uplink is.
+    pub fn state(&self) -> UplinkState {
+        self.state
+    }
+
+    /// The active surrogate of id `table_id`.
+    pub fn active_surrogate(&self, table_id: u16) -> Option<&Installed<SurrogateTable<f32>>> {
+        self.surrogates.get(usize::from(table_id))?.active()
+    }
+
+    /// The active limits of id `table_id`.
+    pub fn active_limits(&self, table_id: u16) -> Option<&Installed<LimitsTable>> {
+        self.limits.get(usize::from(table_id))?.active()
+    }
+
+    /// The active settle boundary of id `table_id`.
+    pub fn active_settle_boundary(&self, table_id: u16) -> Option<&Installed<SettleBoundaryTable>> {
+        self.settle_boundaries.get(usize::from(table_id))?.active()
+    }
+
+    /// Identity of the active table in slot `key`, if any.
+    pub fn active_meta(&self, key: TableKey) -> Option<TableMeta> {
+        match key.kind {
+            TableKind::Surrogate => self.active_surrogate(key.table_id).map(|t| t.meta),
+            TableKind::Limits => self.active_limits(key.table_id).map(|t| t.meta),
+            TableKind::SettleBoundary => self.active_settle_boundary(key.table_id).map(|t| t.meta),
+        }
+    }
+
+    /// Open an upload of `total` bytes for slot `key`.
+    pub fn begin(&mut self, key: TableKey, total: u32) -> Result<(), UplinkError> {
+        if self.state != UplinkState::Idle {
+            return Err(UplinkError::UploadInProgress);
+        }
+        if !key.exists() {
+            return Err(UplinkError::UnknownTable);
+        }
+        if total as usize > MAX_IMAGE_LEN {
+            return Err(UplinkError::ImageTooLarge {
+                len: total,
+                capacity: u32_of(MAX_IMAGE_LEN),
+            });
+        }
+        if (total as usize) < HEADER_LEN + TRAILER_LEN {
+            return Err(UplinkError::ImageTooShort { len: total });
+        }
+        self.state = UplinkState::Receiving {
+            key,
+            total,
+            received: 0,
+        };
+        Ok(())
+    }
+
+    /// Append `data` at `offset`, which must be exactly the next expected
+    /// byte. A refused chunk changes nothing.
+    pub fn chunk(&mut self, offset: u32, data: &[u8]) -> Result<(), UplinkError> {
+        let UplinkState::Receiving {
+            key,
+            total,
+            received,
+        } = self.state
+        else {
+            return Err(UplinkError::NoUploadInProgress);
+        };
+        if data.is_empty() {
+            return Err(UplinkError::EmptyChunk);
+        }
+        if offset > received {
+            return Err(UplinkError::OutOfOrder {
+                expected: received,
+                offset,
+            });
+        }
+        if offset < received {
+            return Err(UplinkError::Overlap {
+                expected: received,
+                offset,
+            });
+        }
+        let start = offset as usize;
+        let end = start.saturating_add(data.len());
+        if end > total as usize {
+            return Err(UplinkError::ChunkBeyondEnd { total });
+        }
+        let Some(destination) = self.assembly.get_mut(start..end) else {
+            return Err(UplinkError::ChunkBeyondEnd { total });
+        };
+        destination.copy_from_slice(data);
+        self.state = UplinkState::Receiving {
+            key,
+            total,
+            received: u32_of(end),
+        };
+        Ok(())
+    }
+
+    /// Validate the assembled image completely and place it in the slot's
+    /// staging buffer. On any failure the upload is discarded.
+    pub fn commit(&mut self) -> Result<TableHeader, UplinkError> {
+        let UplinkState::Receiving {
+            key,
+            total,
+            received,
+        } = self.state
+        else {
+            return Err(UplinkError::NoUploadInProgress);
+        };
+        if received != total {
+            return Err(UplinkError::Incomplete { received, total });
+        }
+        self.state = UplinkState::Idle;
+        let header = self.install_staging(key, total as usize)?;
+        self.state = UplinkState::Committed { key, header };
+        Ok(header)
+    }
+
+    /// Decode the first `len` assembly bytes as a table for `key` into the
+    /// slot's staging buffer.
+    fn install_staging(&mut self, key: TableKey, len: usize) -> Result<TableHeader, UplinkError> {
+        let image = self.assembly.get(..len).ok_or(UplinkError::ImageTooLarge {
+            len: u32_of(len),
+            capacity: u32_of(MAX_IMAGE_LEN),
+        })?;
+        let header = tables::decode_header(image).map_err(UplinkError::Rejected)?;
+        if header.kind != key.kind || header.meta.table_id != key.table_id {
+            return Err(UplinkError::HeaderMismatch);
+        }
+        let slot = usize::from(key.table_id);
+        match key.kind {
+            TableKind::Surrogate => {
+                let pair = self
+                    .surrogates
+                    .get_mut(slot)
+                    .ok_or(UplinkError::UnknownTable)?;
+                pair.stage(decode_installed(image)?);
+            }
+            TableKind::Limits => {
+                let pair = self.limits.get_mut(slot).ok_or(UplinkError::UnknownTable)?;
+                pair.stage(decode_installed(image)?);
+            }
+            TableKind::SettleBoundary => {
+                let pair = self
+                    .settle_boundaries
+                    .get_mut(slot)
+                    .ok_or(UplinkError::UnknownTable)?;
+                pair.stage(decode_installed(image)?);
+            }
+        }
+        Ok(header)
+    }
+
+    /// Make the committed table of slot `key` active. The previously active
+    /// table becomes the staging buffer (overwritten by the next commit).
+    pub fn activate(&mut self, key: TableKey) -> Result<(), UplinkError> {
+        let UplinkState::Committed {
+            key: committed_key, ..
+        } = self.state
+        else {
+            return Err(UplinkError::NothingToActivate);
+        };
+        if committed_key != key {
+            return Err(UplinkError::NothingToActivate);
+        }
+        let slot = usize::from(key.table_id);
+        let activated = match key.kind {
+            TableKind::Surrogate => self
+                .surrogates
+                .get_mut(slot)
+                .is_some_and(SlotPair::activate),
+            TableKind::Limits => self.limits.get_mut(slot).is_some_and(SlotPair::activate),
+            TableKind::SettleBoundary => self
+                .settle_boundaries
+                .get_mut(slot)
+                .is_some_and(SlotPair::activate),
+        };
+        if !activated {
+            return Err(UplinkError::NothingToActivate);
+        }
+        self.state = UplinkState::Idle;
+        Ok(())
+    }
+
+    /// Drop any open or committed upload. Active tables are untouched.
+    pub fn abort(&mut self) {
+        if let UplinkState::Committed { key, .. } = self.state {
+            let slot = usize::from(key.table_id);
+            match key.kind {
+                TableKind::Surrogate => {
+                    self.surrogates.get_mut(slot).map(SlotPair::clear_staging);
+                }
+                TableKind::Limits => {
+                    self.limits.get_mut(slot).map(SlotPair::clear_staging);
+                }
+                TableKind::SettleBoundary => {
+                    self.settle_boundaries
+                        .get_mut(slot)
+                        .map(SlotPair::clear_staging);
+                }
+            }
+        }
+        self.state = UplinkState::Idle;
+    }
+
+    /// Boot-time load of an image kept in non-volatile memory: validated
+    /// exactly like an upload, then made active. Refused while an upload is
+    /// open.
+    pub fn load_active(&mut self, image: &[u8]) -> Result<TableHeader, UplinkError> {
+        if self.state != UplinkState::Idle {
+            return Err(UplinkError::UploadInProgress);
+        }
+        let header = tables::decode_header(image).map_err(UplinkError::Rejected)?;
+        let key = TableKey {
+            kind: header.kind,
+            table_id: header.meta.table_id,
+        };
+        if !key.exists() {
+            return Err(UplinkError::UnknownTable);
+        }
+        let destination =
+            self.assembly
+                .get_mut(..image.len())
+                .ok_or(UplinkError::ImageTooLarge {
+                    len: u32_of(image.len()),
+                    capacity: u32_of(MAX_IMAGE_LEN),
+                })?;
+        destination.copy_from_slice(image);
+        let header = self.install_staging(key, image.len())?;
+        self.state = UplinkState::Committed { key, header };
+        self.activate(key)?;
+        Ok(header)
+    }
+
+    /// Write bytes of the active image of slot `key`, from `offset`, into
+    /// `out` (as many as fit and exist). The image is re-encoded from the
+    /// decoded table, which reproduces the uploaded bytes exactly because
+    /// only canonical encodings are accepted.
+    pub fn dump(
+        &self,
+        key: TableKey,
+        offset: u32,
+        out: &mut [u8],
+    ) -> Result<DumpChunk, UplinkError> {
+        if !key.exists() {
+            return Err(UplinkError::UnknownTable);
+        }
+        let slot = key.table_id;
+        match key.kind {
+            TableKind::Surrogate => dump_installed(self.active_surrogate(slot), offset, out),
+            TableKind::Limits => dump_installed(self.active_limits(slot), offset, out),
+            TableKind::SettleBoundary => {
+                dump_installed(self.active_settle_boundary(slot), offset, out)
+            }
+        }
+    }
+}
+
+fn decode_installed<T: TablePayload>(image: &[u8]) -> Result<Installed<T>, UplinkError> {
+    let (header, table) = tables::decode::<T>(image).map_err(UplinkError::Rejected)?;
+    Ok(Installed {
+        meta: header.meta,
+        image_len: u32_of(image.len()),
+        table,
+    })
+}
+
+fn dump_installed<T: TablePayload>(
+    installed: Option<&Installed<T>>,
+    offset: u32,
+    out: &mut [u8],
+) -> Result<DumpChunk, UplinkError> {
+    let installed = installed.ok_or(UplinkError::NoActiveTable)?;
+    let total = installed.image_len;
+    if offset >= total {
+        return Err(UplinkError::DumpOutOfRange { total });
+    }
+    let len = (total - offset).min(u32_of(out.len()));
+    let window = out.get_mut(..len as usize).unwrap_or(&mut []);
+    tables::encode_window(&installed.meta, &installed.table, offset as usize, window)
+        .map_err(UplinkError::Rejected)?;
+    Ok(DumpChunk { offset, len, total })
+}

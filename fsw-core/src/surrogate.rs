@@ -1,0 +1,309 @@
+//! The single evaluator of multivariate Chebyshev surrogates, used on board
+//! (f32) and by the ground harness (f64).
+//!
+//! Evaluation maps each input from its box to t ∈ [−1, 1], fills
+//! T_0..T_p(t) per input by the three-term recurrence, then sums the sparse
+//! expansion over the multi-index set for all outputs at once. Cost:
+//! d·p for the recurrences plus terms × (d + m) multiply-adds.
+
+use crate::chebyshev::fill_basis;
+use crate::real::Real;
+use tables::capacity::{MAX_DEGREE, MAX_INPUTS};
+use tables::{InputSpec, SurrogateTable};
+
+/// Why a surrogate could not be evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum EvalError {
+    /// The surrogate has more inputs than the evaluator's capacity, or none.
+    InputsOverCapacity,
+    /// The surrogate's stated degree exceeds the evaluator's capacity.
+    DegreeOverCapacity,
+    /// Multi-index or coefficient arrays disagree with the dimensions, or a
+    /// multi-index entry exceeds the stated degree.
+    InconsistentSurrogate,
+    /// The input slice has the wrong length.
+    InputLength {
+        /// Inputs the surrogate takes.
+        expected: u8,
+    },
+    /// The output slice is shorter than the number of outputs.
+    OutputLength {
+        /// Outputs the surrogate gives.
+        expected: u8,
+    },
+    /// Input `input` is NaN or infinite.
+    NonFiniteInput {
+        /// Input number.
+        input: u8,
+    },
+    /// Input `input` lies outside the surrogate's box (no extrapolation).
+    OutsideBox {
+        /// Input number.
+        input: u8,
+    },
+}
+
+/// Chebyshev values T_0..T_MAX_DEGREE for each input.
+pub(crate) type BasisTable<S> = [[S; MAX_DEGREE + 1]; MAX_INPUTS];
+
+/// A checked, borrowed view of a surrogate's data: the box and measures,
+/// the flat multi-index array (terms × d) and the flat coefficient array
+/// (terms × m). The term count is not limited here, so the ground can
+/// evaluate surrogates larger than a flight table through this same code.
+#[derive(Debug, Clone, Copy)]
+pub struct SurrogateView<'a, S> {
+    inputs: &'a [InputSpec<S>],
+    n_outputs: usize,
+    max_degree: usize,
+    multi_indices: &'a [u8],
+    coefficients: &'a [S],
+}
+
+impl<'a, S: Real> SurrogateView<'a, S> {
+    /// Check and wrap surrogate data. Input boxes and coefficient values are
+    /// not re-validated here (the table decoder did that for uploaded tables).
+    pub fn new(
+        inputs: &'a [InputSpec<S>],
+        n_outputs: usize,
+        max_degree: usize,
+        multi_indices: &'a [u8],
+        coefficients: &'a [S],
+    ) -> Result<SurrogateView<'a, S>, EvalError> {
+        let d = inputs.len();
+        if d == 0 || d > MAX_INPUTS {
+            return Err(EvalError::InputsOverCapacity);
+        }
+        if max_degree > MAX_DEGREE {
+            return Err(EvalError::DegreeOverCapacity);
+        }
+        if n_outputs == 0 || !multi_indices.len().is_multiple_of(d) {
+            return Err(EvalError::InconsistentSurrogate);
+        }
+        let terms = multi_indices.len() / d;
+        if coefficients.len() != terms.saturating_mul(n_outputs)
+            || multi_indices.iter().any(|&n| usize::from(n) > max_degree)
+        {
+            return Err(EvalError::InconsistentSurrogate);
+        }
+        Ok(SurrogateView {
+            inputs,
+            n_outputs,
+            max_degree,
+            multi_indices,
+            coefficients,
+        })
+    }
+
+    /// View of a table.
+    pub fn of_table(table: &'a SurrogateTable<S>) -> Result<SurrogateView<'a, S>, EvalError> {
+        SurrogateView::new(
+            &table.inputs,
+            usize::from(table.n_outputs),
+            usize::from(table.max_degree),
+            &table.multi_indices,
+            &table.coefficients,
+        )
+    }
+
+    /// Number of inputs d.
+    pub fn n_inputs(&self) -> usize {
+        self.inputs.len()
+    }
+
+    /// Number of outputs m.
+    pub fn n_outputs(&self) -> usize {
+        self.n_outputs
+    }
+
+    /// Number of terms.
+    pub fn n_terms(&self) -> usize {
+        self.multi_indices.len() / self.inputs.len()
+    }
+
+    /// Stated maximum degree per input.
+    pub fn max_degree(&self) -> usize {
+        self.max_degree
+    }
+
+    /// The inputs (box and measure).
+    pub fn inputs(&self) -> &'a [InputSpec<S>] {
+        self.inputs
+    }
+
+    /// Flat multi-indices, terms × d.
+    pub fn multi_indices(&self) -> &'a [u8] {
+        self.multi_indices
+    }
+
+    /// Flat coefficients, terms × m.
+    pub fn coefficients(&self) -> &'a [S] {
+        self.coefficients
+    }
+
+    /// Terms as (multi-index, coefficients per output) pairs.
+    pub fn terms(&self) -> impl Iterator<Item = (&'a [u8], &'a [S])> + 'a {
+        self.multi_indices
+            .chunks_exact(self.inputs.len())
+            .zip(self.coefficients.chunks_exact(self.n_outputs))
+    }
+
+    /// Map physical input `input` to t ∈ [−1, 1]: exactly −1 at `lo`, +1 at
+    /// `hi`. Refuses NaN/inf and values outside the box.
+    pub fn map_input(&self, input: usize, x: S) -> Result<S, EvalError> {
+        let index = u8::try_from(input).unwrap_or(u8::MAX);
+        let spec = self
+            .inputs
+            .get(input)
+            .ok_or(EvalError::InputLength { expected: index })?;
+        if !x.is_finite() {
+            return Err(EvalError::NonFiniteInput { input: index });
+        }
+        if x < spec.lo || x > spec.hi {
+            return Err(EvalError::OutsideBox { input: index });
+        }
+        let t = ((x - spec.lo) - (spec.hi - x)) / (spec.hi - spec.lo);
+        Ok(t.max(-S::one()).min(S::one()))
+    }
+
+    /// Evaluate all outputs at the physical inputs `x` (d values) into
+    /// `out[..m]`.
+    pub fn evaluate(&self, x: &[S], out: &mut [S]) -> Result<(), EvalError> {
+        let mut unit = [S::zero(); MAX_INPUTS];
+        if x.len() != self.inputs.len() {
+            return Err(EvalError::InputLength {
+                expected: u8::try_from(self.inputs.len()).unwrap_or(u8::MAX),
+            });
+        }
+        for (k, (t, &value)) in unit.iter_mut().zip(x).enumerate() {
+            *t = self.map_input(k, value)?;
+        }
+        self.evaluate_unit(unit.get(..x.len()).unwrap_or(&[]), out)
+    }
+
+    /// Evaluate all outputs at mapped inputs `t` ∈ [−1, 1]^d into `out[..m]`.
+    pub fn evaluate_unit(&self, t: &[S], out: &mut [S]) -> Result<(), EvalError> {
+        let d = self.inputs.len();
+        if t.len() != d {
+            return Err(EvalError::InputLength {
+                expected: u8::try_from(d).unwrap_or(u8::MAX),
+            });
+        }
+        let Some(out) = out.get_mut(..self.n_outputs) else {
+            return Err(EvalError::OutputLength {
+                expected: u8::try_from(self.n_outputs).unwrap_or(u8::MAX),
+            });
+        };
+        for (k, &value) in t.iter().enumerate() {
+            let index = u8::try_from(k).unwrap_or(u8::MAX);
+            if !value.is_finite() {
+                return Err(EvalError::NonFiniteInput { input: index });
+            }
+            if value.abs() > S::one() {
+                return Err(EvalError::OutsideBox { input: index });
+            }
+        }
+        let mut basis: BasisTable<S> = [[S::zero(); MAX_DEGREE + 1]; MAX_INPUTS];
+        for (row, &value) in basis.iter_mut().zip(t) {
+            fill_basis(value, row.get_mut(..=self.max_degree).unwrap_or(&mut []));
+        }
+        self.sum_terms(&basis, out);
+        Ok(())
+    }
+
+    /// out = Σ_terms c_t Π_k basis[k][i_tk].
+    fn sum_terms(&self, basis: &BasisTable<S>, out: &mut [S]) {
+        out.iter_mut().for_each(|o| *o = S::zero());
+        for (index, coefficients) in self.terms() {
+            let mut product = S::one();
+            for (row, &n) in basis.iter().zip(index) {
+                product = product * row.get(usize::from(n)).copied().unwrap_or(S::zero());
+            }
+            for (o, &c) in out.iter_mut().zip(coefficients) {
+                *o = *o + c * product;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
+    use super::*;
+    use tables::{InputRole, Measure};
+
+    fn spec(lo: f64, hi: f64) -> InputSpec<f64> {
+        InputSpec {
+            name: tables::Name::new(),
+            unit: tables::Unit::new(),
+            lo,
+            hi,
+            measure: Measure::Uniform,
+            role: InputRole::Uncertain,
+        }
+    }
+
+    #[test]
+    fn box_corners_map_to_plus_minus_one() {
+        let inputs = [spec(-3.0, 5.0), spec(0.55, 0.85)];
+        // y = T_1(t_0) + 10 T_1(t_1): the mapped coordinates themselves.
+        let view = SurrogateView::new(&inputs, 1, 1, &[1, 0, 0, 1], &[1.0, 10.0]).unwrap();
+        let mut out = [0.0];
+        for (x0, t0) in [(-3.0, -1.0), (5.0, 1.0)] {
+            for (x1, t1) in [(0.55, -1.0), (0.85, 1.0)] {
+                view.evaluate(&[x0, x1], &mut out).unwrap();
+                assert_eq!(out[0], t0 + 10.0 * t1, "corner ({x0}, {x1})");
+            }
+        }
+        view.evaluate(&[1.0, 0.7], &mut out).unwrap();
+        assert!(out[0].abs() < 1e-14);
+    }
+
+    #[test]
+    fn refuses_to_extrapolate_and_non_finite_inputs() {
+        let inputs = [spec(0.0, 1.0), spec(0.0, 1.0)];
+        let view = SurrogateView::new(&inputs, 1, 0, &[0, 0], &[1.0]).unwrap();
+        let mut out = [0.0];
+        assert_eq!(
+            view.evaluate(&[1.0 + 1e-12, 0.5], &mut out),
+            Err(EvalError::OutsideBox { input: 0 })
+        );
+        assert_eq!(
+            view.evaluate(&[0.5, f64::NAN], &mut out),
+            Err(EvalError::NonFiniteInput { input: 1 })
+        );
+        assert_eq!(
+            view.evaluate(&[0.5, f64::NEG_INFINITY], &mut out),
+            Err(EvalError::NonFiniteInput { input: 1 })
+        );
+        assert_eq!(
+            view.evaluate(&[0.5], &mut out),
+            Err(EvalError::InputLength { expected: 2 })
+        );
+        assert_eq!(
+            view.evaluate(&[0.5, 0.5], &mut []),
+            Err(EvalError::OutputLength { expected: 1 })
+        );
+    }
+
+    #[test]
+    fn refuses_inconsistent_data() {
+        let inputs = [spec(0.0, 1.0)];
+        assert_eq!(
+            SurrogateView::new(&inputs, 1, 2, &[3], &[1.0]).map(|_| ()),
+            Err(EvalError::InconsistentSurrogate)
+        );
+        assert_eq!(
+            SurrogateView::new(&inputs, 2, 2, &[1], &[1.0]).map(|_| ()),
+            Err(EvalError::InconsistentSurrogate)
+        );
+        assert_eq!(
+            SurrogateView::new(&inputs, 1, MAX_DEGREE + 1, &[1], &[1.0]).map(|_| ()),
+            Err(EvalError::DegreeOverCapacity)
+        );
+        assert_eq!(
+            SurrogateView::<f64>::new(&[], 1, 2, &[], &[]).map(|_| ()),
+            Err(EvalError::InputsOverCapacity)
+        );
+    }
+}
