@@ -129,9 +129,10 @@ pub fn encode_frame<T: Serialize>(message: &T, out: &mut [u8]) -> Result<usize, 
         .map_err(|_| FrameError::TooLong)?
         .len();
     let crc = tables::crc32(raw.get(..used).unwrap_or(&[]));
-    raw.get_mut(used..used + 4)
-        .ok_or(FrameError::TooLong)?
-        .copy_from_slice(&crc.to_le_bytes());
+    tables::copy_bytes(
+        raw.get_mut(used..used + 4).ok_or(FrameError::TooLong)?,
+        &crc.to_le_bytes(),
+    );
     let encoded = cobs::try_encode(raw.get(..used + 4).unwrap_or(&[]), out)
         .map_err(|_| FrameError::BufferTooSmall)?;
     *out.get_mut(encoded).ok_or(FrameError::BufferTooSmall)? = 0;
@@ -157,7 +158,7 @@ pub fn decode_frame<'a, T: Deserialize<'a>>(frame: &'a mut [u8]) -> Result<T, Fr
     }
     let (message, crc) = body.split_at(body.len() - 4);
     let mut stored = [0u8; 4];
-    stored.copy_from_slice(crc);
+    tables::copy_bytes(&mut stored, crc);
     if u32::from_le_bytes(stored) != tables::crc32(message) {
         return Err(FrameError::Crc);
     }

@@ -154,23 +154,92 @@ pub struct Installed<T> {
     pub table: T,
 }
 
-/// Active and staging buffers of one slot.
+/// A table kind the store holds, with an all-zero empty value so that a
+/// store in a `static` lives in `.bss` (zero-initialised RAM) rather than
+/// in `.data` (which would also cost its size in flash).
+pub trait StoredTable: TablePayload {
+    /// The placeholder of an empty buffer (never read: see `SlotPair`).
+    const EMPTY: Self;
+}
+
+impl StoredTable for SurrogateTable<f32> {
+    const EMPTY: Self = SurrogateTable {
+        n_inputs: 0,
+        n_outputs: 0,
+        n_terms: 0,
+        max_degree: 0,
+        inputs: heapless::Vec::new(),
+        outputs: heapless::Vec::new(),
+        multi_indices: heapless::Vec::new(),
+        coefficients: heapless::Vec::new(),
+    };
+}
+
+impl StoredTable for LimitsTable {
+    const EMPTY: Self = LimitsTable {
+        surrogate_id: 0,
+        settle_boundary_id: 0,
+        landing_position_outputs: [0; 3],
+        touchdown_speed_output: 0,
+        impact_angle_output: 0,
+        target_site_m: [0.0; 3],
+        max_miss_distance_m: 0.0,
+        max_mean_touchdown_speed_m_s: 0.0,
+        max_mean_impact_angle_deg: 0.0,
+        max_footprint_3sigma_m: 0.0,
+        min_settle_probability: 0.0,
+        sample_count: 0,
+    };
+}
+
+impl StoredTable for SettleBoundaryTable {
+    const EMPTY: Self = SettleBoundaryTable {
+        surface_model: tables::SurfaceModel::Smooth,
+        impact_angle_lo_deg: 0.0,
+        impact_angle_hi_deg: 0.0,
+        coefficients_m_s: heapless::Vec::new(),
+        error_bound_m_s: 0.0,
+    };
+}
+
+const EMPTY_META: TableMeta = TableMeta {
+    table_id: 0,
+    table_version: 0,
+    creation_time_s: 0,
+    provenance_digest: [0; 32],
+};
+
+/// Active and staging buffers of one slot. A buffer is read only when its
+/// `filled` flag is set; `active` names the active buffer.
 #[derive(Debug)]
 struct SlotPair<T> {
-    buffers: [Option<Installed<T>>; 2],
+    buffers: [Installed<T>; 2],
+    filled: [bool; 2],
     active: Option<usize>,
 }
 
-impl<T> SlotPair<T> {
+impl<T: StoredTable> SlotPair<T> {
     const fn new() -> SlotPair<T> {
         SlotPair {
-            buffers: [None, None],
+            buffers: [const {
+                Installed {
+                    meta: EMPTY_META,
+                    image_len: 0,
+                    table: T::EMPTY,
+                }
+            }; 2],
+            filled: [false; 2],
             active: None,
         }
     }
 
     fn active(&self) -> Option<&Installed<T>> {
-        self.buffers.get(self.active?)?.as_ref()
+        let index = self.active?;
+        if *self.filled.get(index)? {
+            self.buffers.get(index)
+        } else {
+            None
+        }
     }
 
     fn staging_index(&self) -> usize {
@@ -182,22 +251,25 @@ impl<T> SlotPair<T> {
 
     fn stage(&mut self, installed: Installed<T>) {
         let staging = self.staging_index();
-        if let Some(buffer) = self.buffers.get_mut(staging) {
-            *buffer = Some(installed);
+        if let (Some(buffer), Some(filled)) =
+            (self.buffers.get_mut(staging), self.filled.get_mut(staging))
+        {
+            *buffer = installed;
+            *filled = true;
         }
     }
 
     fn clear_staging(&mut self) {
         let staging = self.staging_index();
-        if let Some(buffer) = self.buffers.get_mut(staging) {
-            *buffer = None;
+        if let Some(filled) = self.filled.get_mut(staging) {
+            *filled = false;
         }
     }
 
     /// Make the staging buffer active; false if it is empty.
     fn activate(&mut self) -> bool {
         let staging = self.staging_index();
-        if self.buffers.get(staging).is_some_and(Option::is_some) {
+        if self.filled.get(staging).copied().unwrap_or(false) {
             self.active = Some(staging);
             true
         } else {
@@ -339,7 +411,7 @@ impl TableStore {
         let Some(destination) = self.assembly.get_mut(start..end) else {
             return Err(UplinkError::ChunkBeyondEnd { total });
         };
-        destination.copy_from_slice(data);
+        tables::copy_bytes(destination, data);
         self.state = UplinkState::Receiving {
             key,
             total,
@@ -477,7 +549,7 @@ impl TableStore {
                     len: u32_of(image.len()),
                     capacity: u32_of(MAX_IMAGE_LEN),
                 })?;
-        destination.copy_from_slice(image);
+        tables::copy_bytes(destination, image);
         let header = self.install_staging(key, image.len())?;
         self.state = UplinkState::Committed { key, header };
         self.activate(key)?;

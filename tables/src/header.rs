@@ -172,7 +172,7 @@ pub(crate) fn saturating_u32(value: usize) -> u32 {
 /// header, so the range always exists.
 fn put(out: &mut [u8; HEADER_LEN], offset: usize, value: &[u8]) {
     if let Some(dst) = out.get_mut(offset..offset + value.len()) {
-        dst.copy_from_slice(value);
+        crate::copy_bytes(dst, value);
     }
 }
 
@@ -181,7 +181,7 @@ fn put(out: &mut [u8; HEADER_LEN], offset: usize, value: &[u8]) {
 fn take<const N: usize>(header: &[u8], offset: usize) -> [u8; N] {
     let mut out = [0u8; N];
     if let Some(src) = header.get(offset..offset + N) {
-        out.copy_from_slice(src);
+        crate::copy_bytes(&mut out, src);
     }
     out
 }

@@ -123,7 +123,7 @@ pub fn decode_header(bytes: &[u8]) -> Result<TableHeader, TableError> {
     let crc_at = bytes.len() - TRAILER_LEN;
     let (covered, trailer) = bytes.split_at(crc_at);
     let mut stored = [0u8; TRAILER_LEN];
-    stored.copy_from_slice(trailer);
+    crate::copy_bytes(&mut stored, trailer);
     let stored = u32::from_le_bytes(stored);
     let computed = crate::crc32::crc32(covered);
     if stored != computed {

@@ -26,6 +26,14 @@ mod sink;
 mod surrogate;
 
 pub use crate::crc32::crc32;
+
+/// Copy `src` into the start of `dst`, as many bytes as both have. Unlike
+/// `copy_from_slice` it has no length-mismatch panic path, so that no panic
+/// is reachable from the flight code even where the compiler cannot prove
+/// two lengths equal.
+pub fn copy_bytes(dst: &mut [u8], src: &[u8]) {
+    dst.iter_mut().zip(src).for_each(|(d, s)| *d = *s);
+}
 pub use crate::error::{Dimension, Field, TableError};
 pub use crate::header::{
     FORMAT_VERSION, HEADER_LEN, MAGIC, TRAILER_LEN, TableHeader, TableKind, TableMeta,

@@ -93,7 +93,7 @@ fn copy_window(out: &mut [u8], window_start: usize, position: usize, data: &[u8]
         out.get_mut(start - window_start..end - window_start),
         data.get(start - position..end - position),
     ) {
-        dst.copy_from_slice(src);
+        crate::copy_bytes(dst, src);
     }
 }
 

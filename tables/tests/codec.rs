@@ -1,6 +1,8 @@
 //! Codec and validator: golden images, round trips, corruption of every
 //! kind, and one test per validation error.
 #![allow(
+    clippy::needless_range_loop,
+    clippy::panic,
     clippy::unwrap_used,
     clippy::expect_used,
     clippy::indexing_slicing,

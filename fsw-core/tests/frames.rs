@@ -1,0 +1,278 @@
+//! Link frames: round trips, corruption, random bytes, and a whole upload
+//! and decision carried over frames.
+#![allow(
+    clippy::needless_range_loop,
+    clippy::unwrap_used,
+    clippy::indexing_slicing,
+    clippy::panic,
+    missing_docs
+)]
+
+use fsw_core::decision::DecisionPoint;
+use fsw_core::link::{
+    Command, FrameError, MAX_CHUNK_LEN, MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame,
+    handle_frame,
+};
+use fsw_core::store::{TableKey, TableStore, UplinkError};
+use proptest::prelude::*;
+use tables::TableKind;
+
+const KEY: TableKey = TableKey {
+    kind: TableKind::Limits,
+    table_id: 0,
+};
+
+fn frame_of<T: serde::Serialize>(message: &T) -> Vec<u8> {
+    let mut buf = vec![0u8; MAX_FRAME_LEN];
+    let len = encode_frame(message, &mut buf).unwrap();
+    buf.truncate(len);
+    buf
+}
+
+#[test]
+fn frames_end_with_the_only_zero_byte() {
+    let data = [0u8; MAX_CHUNK_LEN];
+    let frame = frame_of(&Command::Chunk {
+        offset: 0,
+        data: &data,
+    });
+    assert!(frame.len() <= MAX_FRAME_LEN);
+    assert_eq!(frame.last(), Some(&0));
+    assert!(!frame[..frame.len() - 1].contains(&0));
+    let mut copy = frame.clone();
+    let decoded: Command<'_> = decode_frame(&mut copy).unwrap();
+    assert_eq!(
+        decoded,
+        Command::Chunk {
+            offset: 0,
+            data: &data
+        }
+    );
+}
+
+#[test]
+fn every_single_bit_flip_of_a_frame_is_rejected() {
+    for message in [
+        Command::Begin {
+            key: KEY,
+            total: 112,
+        },
+        Command::Chunk {
+            offset: 64,
+            data: &[1, 0, 2, 0, 0, 3, 255],
+        },
+        Command::Dump {
+            key: KEY,
+            offset: 3,
+            len: 200,
+        },
+    ] {
+        let frame = frame_of(&message);
+        for byte in 0..frame.len() {
+            for bit in 0..8 {
+                let mut corrupted = frame.clone();
+                corrupted[byte] ^= 1 << bit;
+                let result = decode_frame::<Command<'_>>(&mut corrupted);
+                assert!(
+                    result.is_err(),
+                    "{message:?}: flip {byte}.{bit} accepted as {result:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn truncated_frames_are_rejected() {
+    let frame = frame_of(&Command::Begin {
+        key: KEY,
+        total: 112,
+    });
+    for len in 0..frame.len() - 1 {
+        let mut part = frame[..len].to_vec();
+        assert!(
+            decode_frame::<Command<'_>>(&mut part).is_err(),
+            "length {len}"
+        );
+    }
+    let mut empty: [u8; 0] = [];
+    assert_eq!(
+        decode_frame::<Command<'_>>(&mut empty),
+        Err(FrameError::TooShort)
+    );
+}
+
+#[test]
+fn oversize_messages_are_refused_when_encoding() {
+    let data = [7u8; MAX_CHUNK_LEN + 100];
+    let mut buf = vec![0u8; MAX_FRAME_LEN];
+    assert_eq!(
+        encode_frame(
+            &Command::Chunk {
+                offset: 0,
+                data: &data
+            },
+            &mut buf
+        ),
+        Err(FrameError::TooLong)
+    );
+    let mut small = [0u8; 4];
+    assert_eq!(
+        encode_frame(&Command::Commit, &mut small),
+        Err(FrameError::BufferTooSmall)
+    );
+}
+
+fn exchange(store: &mut TableStore, command: &Command<'_>) -> Vec<u8> {
+    let mut frame = frame_of(command);
+    let mut reply = vec![0u8; MAX_FRAME_LEN];
+    let len = handle_frame(store, &mut frame, &mut reply).unwrap();
+    reply.truncate(len);
+    reply
+}
+
+#[test]
+fn a_table_upload_dump_and_decision_over_frames() {
+    let limits = tables::LimitsTable {
+        surrogate_id: 0,
+        settle_boundary_id: 0,
+        landing_position_outputs: [0, 1, 2],
+        touchdown_speed_output: 3,
+        impact_angle_output: 4,
+        target_site_m: [0.0, 87.0, 0.0],
+        max_miss_distance_m: 100.0,
+        max_mean_touchdown_speed_m_s: 0.1,
+        max_mean_impact_angle_deg: 25.0,
+        max_footprint_3sigma_m: 150.0,
+        min_settle_probability: 0.9,
+        sample_count: 64,
+    };
+    let meta = tables::TableMeta {
+        table_id: 0,
+        table_version: 3,
+        creation_time_s: 5,
+        provenance_digest: [9; 32],
+    };
+    let mut image = vec![0u8; 512];
+    let len = tables::encode(&meta, &limits, &mut image).unwrap();
+    image.truncate(len);
+
+    let mut store = Box::new(TableStore::new());
+    let mut reply = exchange(
+        &mut store,
+        &Command::Begin {
+            key: KEY,
+            total: len as u32,
+        },
+    );
+    assert_eq!(
+        decode_frame::<Telemetry<'_>>(&mut reply).unwrap(),
+        Telemetry::Ack
+    );
+    for (i, piece) in image.chunks(40).enumerate() {
+        let mut reply = exchange(
+            &mut store,
+            &Command::Chunk {
+                offset: (i * 40) as u32,
+                data: piece,
+            },
+        );
+        assert_eq!(
+            decode_frame::<Telemetry<'_>>(&mut reply).unwrap(),
+            Telemetry::Ack
+        );
+    }
+    let mut reply = exchange(&mut store, &Command::Commit);
+    assert!(
+        matches!(decode_frame::<Telemetry<'_>>(&mut reply).unwrap(), Telemetry::Committed(h) if h.meta == meta)
+    );
+    let mut reply = exchange(&mut store, &Command::Activate { key: KEY });
+    assert_eq!(
+        decode_frame::<Telemetry<'_>>(&mut reply).unwrap(),
+        Telemetry::Ack
+    );
+
+    let mut reply = exchange(
+        &mut store,
+        &Command::Dump {
+            key: KEY,
+            offset: 0,
+            len: 1000,
+        },
+    );
+    match decode_frame::<Telemetry<'_>>(&mut reply).unwrap() {
+        Telemetry::DumpData { chunk, data } => {
+            assert_eq!(chunk.total as usize, len);
+            assert_eq!(data, &image[..]);
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut reply = exchange(&mut store, &Command::Status { key: KEY });
+    assert!(
+        matches!(decode_frame::<Telemetry<'_>>(&mut reply).unwrap(), Telemetry::Status { active: Some(m), .. } if m == meta)
+    );
+
+    // No surrogate or settle boundary yet: a NO-GO decision comes back.
+    let navigated = heapless::Vec::from_slice(&[0.1]).unwrap();
+    let mut reply = exchange(
+        &mut store,
+        &Command::Decide {
+            point: DecisionPoint::Deployment,
+            navigated,
+        },
+    );
+    match decode_frame::<Telemetry<'_>>(&mut reply).unwrap() {
+        Telemetry::Decision(decision) => {
+            assert!(!decision.go);
+            assert!(decision.reasons.contains(fsw_core::Reasons::NO_SURROGATE));
+        }
+        other => panic!("{other:?}"),
+    }
+    // A refused step comes back as a Nak with its error.
+    let mut reply = exchange(&mut store, &Command::Activate { key: KEY });
+    assert_eq!(
+        decode_frame::<Telemetry<'_>>(&mut reply).unwrap(),
+        Telemetry::Nak(UplinkError::NothingToActivate)
+    );
+    // A corrupted command frame is answered, not acted on.
+    let mut frame = frame_of(&Command::Abort);
+    frame[1] ^= 0x01;
+    let mut out = vec![0u8; MAX_FRAME_LEN];
+    let n = handle_frame(&mut store, &mut frame, &mut out).unwrap();
+    assert!(matches!(
+        decode_frame::<Telemetry<'_>>(&mut out[..n]).unwrap(),
+        Telemetry::FrameRejected(_)
+    ));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn random_bytes_never_panic(mut bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let mut copy = bytes.clone();
+        let _ = decode_frame::<Command<'_>>(&mut bytes);
+        let _ = decode_frame::<Telemetry<'_>>(&mut copy);
+    }
+
+    #[test]
+    fn commands_round_trip(offset in any::<u32>(), data in proptest::collection::vec(any::<u8>(), 1..MAX_CHUNK_LEN), total in any::<u32>()) {
+        for command in [
+            Command::Chunk { offset, data: &data },
+            Command::Begin { key: KEY, total },
+            Command::Dump { key: KEY, offset, len: (total % 300) as u16 },
+        ] {
+            let mut frame = frame_of(&command);
+            let decoded: Command<'_> = decode_frame(&mut frame).unwrap();
+            prop_assert_eq!(decoded, command);
+        }
+    }
+
+    #[test]
+    fn random_command_frames_never_panic_the_handler(mut bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
+        let mut store = Box::new(TableStore::new());
+        let mut reply = vec![0u8; MAX_FRAME_LEN];
+        let n = handle_frame(&mut store, &mut bytes, &mut reply).unwrap();
+        prop_assert!(n <= MAX_FRAME_LEN);
+    }
+}

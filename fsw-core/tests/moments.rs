@@ -1,0 +1,279 @@
+//! Closed-form moments against analytic values, tensor Gauss quadrature and
+//! dense quasi-Monte Carlo sampling of the same surrogate.
+#![allow(
+    clippy::needless_range_loop,
+    clippy::unwrap_used,
+    clippy::indexing_slicing,
+    clippy::panic,
+    missing_docs
+)]
+
+mod common;
+
+use common::{SplitMix, input, output, random_surrogate};
+use fsw_core::SurrogateView;
+use fsw_core::measure::{Marginal, inverse_cdf};
+use fsw_core::moments::{conditional_moments, moments, moments_with_marginals};
+use fsw_core::sobol::Sobol;
+use tables::{InputRole, Measure, SurrogateTable};
+
+fn one_input_series(measure: Measure, coefficients: &[f64]) -> SurrogateTable<f64> {
+    let mut table = SurrogateTable::new(
+        &[input(-2.0, 4.0, measure, InputRole::Uncertain)],
+        &[output("y", "m", 0.0)],
+        (coefficients.len() - 1) as u8,
+    )
+    .unwrap();
+    for (n, &c) in coefficients.iter().enumerate() {
+        table.push_term(&[n as u8], &[c]).unwrap();
+    }
+    table
+}
+
+#[test]
+fn chebyshev_polynomials_have_their_analytic_moments() {
+    // y = T_2: E = −1/3 and Var = E[T_2²] − 1/9 = (1 + E[T_4])/2 − 1/9 = 16/45
+    // under the uniform measure; E = 0, Var = 1/2 under the arcsine measure.
+    let t2 = [0.0, 0.0, 1.0];
+    let uniform =
+        moments(&SurrogateView::of_table(&one_input_series(Measure::Uniform, &t2)).unwrap())
+            .unwrap();
+    assert!((uniform.mean[0] + 1.0 / 3.0).abs() < 1e-15);
+    assert!((uniform.covariance[0][0] - 16.0 / 45.0).abs() < 1e-15);
+    let arcsine =
+        moments(&SurrogateView::of_table(&one_input_series(Measure::Arcsine, &t2)).unwrap())
+            .unwrap();
+    assert!(arcsine.mean[0].abs() < 1e-15);
+    assert!((arcsine.covariance[0][0] - 0.5).abs() < 1e-15);
+    // y = 3 + 2 T_1 = affine in a uniform variable on [−1, 1]: Var = 4/3.
+    let affine = moments(
+        &SurrogateView::of_table(&one_input_series(Measure::Uniform, &[3.0, 2.0])).unwrap(),
+    )
+    .unwrap();
+    assert!((affine.mean[0] - 3.0).abs() < 1e-15);
+    assert!((affine.covariance[0][0] - 4.0 / 3.0).abs() < 1e-15);
+}
+
+/// Gauss–Legendre (uniform) or Gauss–Chebyshev (arcsine) nodes and
+/// probability weights with `n` points: exact for degree ≤ 2n − 1.
+fn gauss_rule(measure: Measure, n: usize) -> Vec<(f64, f64)> {
+    match measure {
+        Measure::Arcsine => (1..=n)
+            .map(|j| {
+                (
+                    ((2 * j - 1) as f64 * std::f64::consts::PI / (2 * n) as f64).cos(),
+                    1.0 / n as f64,
+                )
+            })
+            .collect(),
+        Measure::Uniform => {
+            // Golub–Welsch would need an eigen-solver; Newton on P_n is enough.
+            (0..n)
+                .map(|i| {
+                    let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+                    let mut dp = 1.0;
+                    for _ in 0..100 {
+                        let (mut p0, mut p1) = (1.0, x);
+                        for k in 2..=n {
+                            let k = k as f64;
+                            let p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+                            p0 = p1;
+                            p1 = p2;
+                        }
+                        dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                        x -= p1 / dp;
+                    }
+                    (x, 1.0 / ((1.0 - x * x) * dp * dp))
+                })
+                .collect()
+        }
+        Measure::TruncatedGaussian { .. } => unreachable!(),
+    }
+}
+
+#[test]
+fn moments_equal_tensor_gauss_quadrature() {
+    let mut rng = SplitMix(99);
+    for measure in [Measure::Uniform, Measure::Arcsine] {
+        let table = random_surrogate(&mut rng, 3, 3, 4, &[measure]);
+        let view = SurrogateView::of_table(&table).unwrap();
+        let closed = moments(&view).unwrap();
+        // Products of two degree-4 polynomials per input: 5 points suffice.
+        let rule = gauss_rule(measure, 5);
+        let (mut mean, mut second) = ([0.0; 3], [[0.0; 3]; 3]);
+        let mut out = [0.0; 3];
+        for &(x0, w0) in &rule {
+            for &(x1, w1) in &rule {
+                for &(x2, w2) in &rule {
+                    view.evaluate_unit(&[x0, x1, x2], &mut out).unwrap();
+                    let w = w0 * w1 * w2;
+                    for a in 0..3 {
+                        mean[a] += w * out[a];
+                        for b in 0..3 {
+                            second[a][b] += w * out[a] * out[b];
+                        }
+                    }
+                }
+            }
+        }
+        for a in 0..3 {
+            assert!(
+                (closed.mean[a] - mean[a]).abs() < 1e-13,
+                "{measure:?} mean {a}"
+            );
+            for b in 0..3 {
+                let covariance = second[a][b] - mean[a] * mean[b];
+                assert!(
+                    (closed.covariance[a][b] - covariance).abs() < 1e-13,
+                    "{measure:?} covariance {a}{b}: {} vs {covariance}",
+                    closed.covariance[a][b]
+                );
+            }
+        }
+    }
+}
+
+/// Mean and covariance of the surrogate by pushing `samples` Sobol points
+/// through it with each input's inverse CDF (inputs in `fixed` held).
+fn sampled_moments(
+    view: &SurrogateView<'_, f64>,
+    fixed: &[Option<f64>],
+    samples: u32,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let d = view.n_inputs();
+    let m = view.n_outputs();
+    let sobol = Sobol::new();
+    let mut sum = vec![0.0; m];
+    let mut sum2 = vec![vec![0.0; m]; m];
+    let mut out = vec![0.0; m];
+    for n in 0..samples {
+        let mut dim = 0;
+        let t: Vec<f64> = (0..d)
+            .map(|k| match fixed[k] {
+                Some(x) => view.map_input(k, x).unwrap(),
+                None => {
+                    let u = sobol.point::<f64>(n, dim).unwrap();
+                    dim += 1;
+                    inverse_cdf(view.inputs()[k].measure, u)
+                }
+            })
+            .collect();
+        view.evaluate_unit(&t, &mut out).unwrap();
+        for a in 0..m {
+            sum[a] += out[a];
+            for b in 0..m {
+                sum2[a][b] += out[a] * out[b];
+            }
+        }
+    }
+    let n = f64::from(samples);
+    let mean: Vec<f64> = sum.iter().map(|s| s / n).collect();
+    let covariance = (0..m)
+        .map(|a| (0..m).map(|b| sum2[a][b] / n - mean[a] * mean[b]).collect())
+        .collect();
+    (mean, covariance)
+}
+
+#[test]
+fn moments_agree_with_dense_sampling_for_every_measure() {
+    let mut rng = SplitMix(5);
+    let measures = [
+        Measure::Uniform,
+        Measure::Arcsine,
+        Measure::TruncatedGaussian { k_sigma: 3.0 },
+    ];
+    let table = random_surrogate(&mut rng, 4, 2, 4, &measures);
+    let view = SurrogateView::of_table(&table).unwrap();
+    let closed = moments(&view).unwrap();
+    let (mean, covariance) = sampled_moments(&view, &[None; 4], 1 << 17);
+    for a in 0..2 {
+        let scale = closed.covariance[a][a].sqrt();
+        assert!((closed.mean[a] - mean[a]).abs() < 1e-3 * scale, "mean {a}");
+        for b in 0..2 {
+            let scale = (closed.covariance[a][a] * closed.covariance[b][b]).sqrt();
+            assert!(
+                (closed.covariance[a][b] - covariance[a][b]).abs() < 2e-3 * scale,
+                "covariance {a}{b}: {} vs {}",
+                closed.covariance[a][b],
+                covariance[a][b]
+            );
+        }
+    }
+}
+
+#[test]
+fn conditioning_fixes_known_inputs() {
+    let mut rng = SplitMix(17);
+    let table = random_surrogate(
+        &mut rng,
+        4,
+        2,
+        4,
+        &[
+            Measure::Uniform,
+            Measure::TruncatedGaussian { k_sigma: 3.0 },
+        ],
+    );
+    let view = SurrogateView::of_table(&table).unwrap();
+    let x1 = table.inputs[1].lo + 0.3 * (table.inputs[1].hi - table.inputs[1].lo);
+    let x3 = table.inputs[3].hi;
+    let fixed = [None, Some(x1), None, Some(x3)];
+    let closed = conditional_moments(&view, &fixed).unwrap();
+    let (mean, covariance) = sampled_moments(&view, &fixed, 1 << 16);
+    for a in 0..2 {
+        let scale = closed.covariance[a][a].sqrt();
+        assert!((closed.mean[a] - mean[a]).abs() < 1e-3 * scale);
+        assert!(
+            (closed.covariance[a][a] - covariance[a][a]).abs() < 2e-3 * closed.covariance[a][a]
+        );
+    }
+    // Fixing every input leaves the point value and no variance.
+    let all: Vec<Option<f64>> = table
+        .inputs
+        .iter()
+        .map(|i| Some(0.5 * (i.lo + i.hi)))
+        .collect();
+    let point = conditional_moments(&view, &all).unwrap();
+    let mut out = [0.0; 2];
+    view.evaluate(
+        &all.iter().map(|v| v.unwrap()).collect::<Vec<_>>(),
+        &mut out,
+    )
+    .unwrap();
+    for a in 0..2 {
+        assert!((point.mean[a] - out[a]).abs() < 1e-13);
+        assert!(point.covariance[a][a].abs() < 1e-13);
+    }
+    // Out-of-box conditioning values are refused.
+    let outside = [None, Some(table.inputs[1].hi + 1.0), None, None];
+    assert!(conditional_moments(&view, &outside).is_err());
+    // Marginals may also be given explicitly.
+    let explicit = moments_with_marginals(&view, &[Marginal::Measure(Measure::Arcsine); 4]);
+    assert!(explicit.mean[0].is_finite());
+}
+
+#[test]
+fn f32_moments_track_f64_moments() {
+    let mut rng = SplitMix(23);
+    let table = random_surrogate(
+        &mut rng,
+        9,
+        8,
+        3,
+        &[
+            Measure::Uniform,
+            Measure::TruncatedGaussian { k_sigma: 3.0 },
+        ],
+    );
+    let single = common::to_f32(&table);
+    let m64 = moments(&SurrogateView::of_table(&table).unwrap()).unwrap();
+    let m32 = moments(&SurrogateView::of_table(&single).unwrap()).unwrap();
+    for a in 0..8 {
+        let scale = m64.covariance[a][a].sqrt().max(m64.mean[a].abs());
+        assert!((f64::from(m32.mean[a]) - m64.mean[a]).abs() < 1e-5 * scale);
+        assert!(
+            (f64::from(m32.covariance[a][a]) - m64.covariance[a][a]).abs()
+                < 1e-4 * m64.covariance[a][a] + 1e-6 * scale * scale
+        );
+    }
+}

@@ -1,0 +1,327 @@
+//! Go/no-go predicates: every NO-GO reason, and the GO/NO-GO boundary
+//! exactly where each limit says.
+#![allow(
+    clippy::needless_range_loop,
+    clippy::unwrap_used,
+    clippy::indexing_slicing,
+    clippy::panic,
+    missing_docs
+)]
+
+mod common;
+
+use common::{input, output};
+use fsw_core::decision::largest_eigenvalue_symmetric3;
+use fsw_core::store::{TableKey, TableStore};
+use fsw_core::{Decision, DecisionPoint, Reasons, decide, decide_with_tables};
+use tables::capacity::MAX_IMAGE_LEN;
+use tables::{
+    InputRole, LimitsTable, Measure, SettleBoundaryTable, SurfaceModel, SurrogateTable, TableKind,
+    TableMeta, TablePayload,
+};
+
+/// Inputs: "dv" navigated on [−1, 1]; "cor" uncertain, uniform on [−1, 1]
+/// (so mapped t = physical value). Outputs:
+///   x = 10 + 5 t_dv + 2 t_cor, y = 87, z = 0,
+///   speed = 0.05 + 0.01 t_cor (m/s), angle = 10 + 5 t_dv (deg).
+/// Conditioned on t_dv: E[x] = 10 + 5 t_dv, Var x = 4/3 (footprint
+/// 3·√(4/3)); speed uniform on [0.04, 0.06].
+fn surrogate(position_error_m: f32, speed_error: f32, angle_error: f32) -> SurrogateTable<f32> {
+    let mut table = SurrogateTable::new(
+        &[
+            input(-1.0f32, 1.0, Measure::Uniform, InputRole::Navigated),
+            input(-1.0f32, 1.0, Measure::Uniform, InputRole::Uncertain),
+        ],
+        &[
+            output("land_x", "m", position_error_m),
+            output("land_y", "m", 0.0),
+            output("land_z", "m", 0.0),
+            output("v_land", "m/s", speed_error),
+            output("theta_land", "deg", angle_error),
+        ],
+        1,
+    )
+    .unwrap();
+    table
+        .push_term(&[0, 0], &[10.0, 87.0, 0.0, 0.05, 10.0])
+        .unwrap();
+    table
+        .push_term(&[1, 0], &[5.0, 0.0, 0.0, 0.0, 5.0])
+        .unwrap();
+    table
+        .push_term(&[0, 1], &[2.0, 0.0, 0.0, 0.01, 0.0])
+        .unwrap();
+    table
+}
+
+fn limits() -> LimitsTable {
+    LimitsTable {
+        surrogate_id: 0,
+        settle_boundary_id: 1,
+        landing_position_outputs: [0, 1, 2],
+        touchdown_speed_output: 3,
+        impact_angle_output: 4,
+        target_site_m: [10.0, 87.0, 0.0],
+        max_miss_distance_m: 100.0,
+        max_mean_touchdown_speed_m_s: 0.1,
+        max_mean_impact_angle_deg: 25.0,
+        max_footprint_3sigma_m: 50.0,
+        min_settle_probability: 0.5,
+        sample_count: 1024,
+    }
+}
+
+/// v_max = 0.055 m/s at every angle in [0°, 90°].
+fn boundary() -> SettleBoundaryTable {
+    SettleBoundaryTable {
+        surface_model: SurfaceModel::NominalRocks,
+        impact_angle_lo_deg: 0.0,
+        impact_angle_hi_deg: 90.0,
+        coefficients_m_s: heapless::Vec::from_slice(&[0.055]).unwrap(),
+        error_bound_m_s: 0.0,
+    }
+}
+
+fn decide_tables(
+    s: &SurrogateTable<f32>,
+    l: &LimitsTable,
+    b: &SettleBoundaryTable,
+    nav: &[f32],
+) -> Decision {
+    decide_with_tables(DecisionPoint::Deployment, s, l, b, nav)
+}
+
+#[test]
+fn nominal_case_is_go_with_the_analytic_statistics() {
+    let decision = decide_tables(&surrogate(0.0, 0.0, 0.0), &limits(), &boundary(), &[0.25]);
+    assert!(decision.go, "{decision:?}");
+    assert_eq!(decision.reasons, Reasons::NONE);
+    let s = decision.statistics.unwrap();
+    assert_eq!(s.mean_landing_position_m, [11.25, 87.0, 0.0]);
+    assert_eq!(s.miss_distance_m, 1.25);
+    assert!((s.mean_touchdown_speed_m_s - 0.05).abs() < 1e-8);
+    assert_eq!(s.mean_impact_angle_deg, 11.25);
+    assert!((s.footprint_3sigma_m - 3.0 * (4.0f32 / 3.0).sqrt()).abs() < 1e-5);
+    // Speed uniform on [0.04, 0.06], settles below 0.055: P = 3/4.
+    assert!(
+        (s.settle_probability - 0.75).abs() <= 2.0 / 1024.0,
+        "{}",
+        s.settle_probability
+    );
+    assert_eq!(s.samples, 1024);
+}
+
+#[test]
+fn error_bounds_are_added_as_margin() {
+    // e_v = 2.5 mm/s: settles only below 0.0525 → P = 5/8.
+    let decision = decide_tables(
+        &surrogate(0.5, 0.0025, 1.0),
+        &limits(),
+        &boundary(),
+        &[0.25],
+    );
+    let s = decision.statistics.unwrap();
+    assert!((s.settle_probability - 0.625).abs() <= 2.0 / 1024.0);
+    let m = decision.margins.unwrap();
+    assert_eq!(m.miss_distance_m, 100.0 - (1.25 + 0.5));
+    assert_eq!(m.impact_angle_deg, 25.0 - (11.25 + 1.0));
+    assert!((m.footprint_3sigma_m - (50.0 - 3.0 * ((4.0f32 / 3.0).sqrt() + 0.5))).abs() < 1e-5);
+    // A settle boundary's own error and an angle error (through the slope
+    // bound of v_max) count too: v_max = 0.055 + 0.009 T_1, slope bound
+    // 0.009 / 45 per degree; with e_θ = 1°, margin 0.0002 + e_b.
+    let sloped = SettleBoundaryTable {
+        coefficients_m_s: heapless::Vec::from_slice(&[0.055, 0.009]).unwrap(),
+        error_bound_m_s: 0.0003,
+        ..boundary()
+    };
+    let with_slope = decide_tables(&surrogate(0.0, 0.0, 1.0), &limits(), &sloped, &[0.25]);
+    // v_max(11.25°) = 0.055 + 0.009·(11.25/45 − 1) = 0.04825; threshold
+    // 0.04825 − 0.0005 = 0.04775 → P = (0.04775 − 0.04)/0.02 = 0.3875.
+    let p = with_slope.statistics.unwrap().settle_probability;
+    assert!((p - 0.3875).abs() <= 2.0 / 1024.0, "{p}");
+}
+
+#[test]
+fn every_limit_switches_exactly_at_its_value() {
+    let s = surrogate(0.5, 0.001, 1.0);
+    let b = boundary();
+    let base = decide_tables(&s, &limits(), &b, &[0.25]);
+    let stats = base.statistics.unwrap();
+    let e_r = 0.5f32;
+    type SetLimit = Box<dyn Fn(&mut LimitsTable, bool)>;
+    let cases: [(&str, Reasons, SetLimit); 5] = [
+        (
+            "miss",
+            Reasons::MISS_DISTANCE,
+            Box::new(move |l, over| {
+                let at = stats.miss_distance_m + e_r;
+                l.max_miss_distance_m = if over { at.next_down() } else { at };
+            }),
+        ),
+        (
+            "speed",
+            Reasons::MEAN_TOUCHDOWN_SPEED,
+            Box::new(move |l, over| {
+                let at = stats.mean_touchdown_speed_m_s + 0.001;
+                l.max_mean_touchdown_speed_m_s = if over { at.next_down() } else { at };
+            }),
+        ),
+        (
+            "angle",
+            Reasons::MEAN_IMPACT_ANGLE,
+            Box::new(move |l, over| {
+                let at = stats.mean_impact_angle_deg + 1.0;
+                l.max_mean_impact_angle_deg = if over { at.next_down() } else { at };
+            }),
+        ),
+        (
+            "footprint",
+            Reasons::FOOTPRINT,
+            Box::new(move |l, over| {
+                let at = 3.0 * (stats.footprint_3sigma_m / 3.0 + e_r);
+                l.max_footprint_3sigma_m = if over { at.next_down() } else { at };
+            }),
+        ),
+        (
+            "settle",
+            Reasons::SETTLE_PROBABILITY,
+            Box::new(move |l, over| {
+                let at = stats.settle_probability;
+                l.min_settle_probability = if over { at.next_up() } else { at };
+            }),
+        ),
+    ];
+    for (what, reason, set) in cases {
+        let mut on_limit = limits();
+        set(&mut on_limit, false);
+        let decision = decide_tables(&s, &on_limit, &b, &[0.25]);
+        assert!(decision.go, "{what}: on the limit must be GO: {decision:?}");
+        let mut past = limits();
+        set(&mut past, true);
+        let decision = decide_tables(&s, &past, &b, &[0.25]);
+        assert!(!decision.go, "{what}: past the limit must be NO-GO");
+        assert_eq!(decision.reasons, reason, "{what}: only its own reason");
+        assert!(decision.statistics.is_some());
+    }
+    // Several violations at once are all reported.
+    let strict = LimitsTable {
+        max_miss_distance_m: 0.1,
+        max_mean_impact_angle_deg: 1.0,
+        min_settle_probability: 1.0,
+        ..limits()
+    };
+    let decision = decide_tables(&s, &strict, &b, &[0.25]);
+    assert!(decision.reasons.contains(Reasons::MISS_DISTANCE));
+    assert!(decision.reasons.contains(Reasons::MEAN_IMPACT_ANGLE));
+    assert!(decision.reasons.contains(Reasons::SETTLE_PROBABILITY));
+    assert!(!decision.reasons.contains(Reasons::FOOTPRINT));
+}
+
+#[test]
+fn bad_inputs_are_no_go_and_never_extrapolated() {
+    let (s, l, b) = (surrogate(0.0, 0.0, 0.0), limits(), boundary());
+    for (navigated, reason) in [
+        (vec![f32::NAN], Reasons::NON_FINITE_INPUT),
+        (vec![f32::INFINITY], Reasons::NON_FINITE_INPUT),
+        (vec![f32::NEG_INFINITY], Reasons::NON_FINITE_INPUT),
+        (vec![1.0f32.next_up()], Reasons::INPUT_OUTSIDE_BOX),
+        (vec![-1.5], Reasons::INPUT_OUTSIDE_BOX),
+        (vec![], Reasons::INPUT_COUNT),
+        (vec![0.0, 0.0], Reasons::INPUT_COUNT),
+    ] {
+        let decision = decide_tables(&s, &l, &b, &navigated);
+        assert!(!decision.go);
+        assert!(
+            decision.reasons.contains(reason),
+            "{navigated:?}: {decision:?}"
+        );
+        assert!(decision.statistics.is_none());
+    }
+    // The box edges themselves are inside.
+    assert!(decide_tables(&s, &l, &b, &[-1.0]).reasons.is_empty());
+    assert!(decide_tables(&s, &l, &b, &[1.0]).reasons.is_empty());
+    // Limits naming an output the surrogate lacks.
+    let mismatched = LimitsTable {
+        impact_angle_output: 6,
+        ..limits()
+    };
+    assert_eq!(
+        decide_tables(&s, &mismatched, &b, &[0.0]).reasons,
+        Reasons::TABLE_MISMATCH
+    );
+}
+
+fn install<T: TablePayload>(store: &mut TableStore, kind: TableKind, table_id: u16, table: &T) {
+    let meta = TableMeta {
+        table_id,
+        table_version: 1,
+        creation_time_s: 0,
+        provenance_digest: [0; 32],
+    };
+    let mut image = vec![0u8; MAX_IMAGE_LEN];
+    let len = tables::encode(&meta, table, &mut image).unwrap();
+    let key = TableKey { kind, table_id };
+    store.begin(key, len as u32).unwrap();
+    store.chunk(0, &image[..len]).unwrap();
+    store.commit().unwrap();
+    store.activate(key).unwrap();
+}
+
+#[test]
+fn missing_tables_are_no_go_with_their_reason() {
+    let mut store = Box::new(TableStore::new());
+    let point = DecisionPoint::Deployment;
+    assert_eq!(decide(&store, point, &[0.0]).reasons, Reasons::NO_LIMITS);
+    assert_eq!(
+        decide(&store, point, &[f32::NAN]).reasons,
+        Reasons(Reasons::NO_LIMITS.0 | Reasons::NON_FINITE_INPUT.0)
+    );
+    install(&mut store, TableKind::Limits, 0, &limits());
+    assert_eq!(
+        decide(&store, point, &[0.0]).reasons,
+        Reasons(Reasons::NO_SURROGATE.0 | Reasons::NO_SETTLE_BOUNDARY.0)
+    );
+    install(
+        &mut store,
+        TableKind::Surrogate,
+        0,
+        &surrogate(0.0, 0.0, 0.0),
+    );
+    assert_eq!(
+        decide(&store, point, &[0.0]).reasons,
+        Reasons::NO_SETTLE_BOUNDARY
+    );
+    install(&mut store, TableKind::SettleBoundary, 1, &boundary());
+    let decision = decide(&store, point, &[0.25]);
+    assert!(decision.go, "{decision:?}");
+    assert_eq!(
+        decision,
+        decide_tables(&surrogate(0.0, 0.0, 0.0), &limits(), &boundary(), &[0.25])
+    );
+    // The braking point has its own limits table (id 1), not installed.
+    assert_eq!(
+        decide(&store, DecisionPoint::Braking, &[0.25]).reasons,
+        Reasons::NO_LIMITS
+    );
+}
+
+#[test]
+fn largest_eigenvalue_matches_known_spectra() {
+    // Diagonal, and a rotated diag(4, 2, 1).
+    assert_eq!(
+        largest_eigenvalue_symmetric3([[1.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 2.0]]),
+        3.0
+    );
+    let (c, s) = (0.6f32, 0.8f32);
+    // R = rotation about z by (c, s); A = R diag(4, 2, 1) Rᵀ.
+    let a = [
+        [4.0 * c * c + 2.0 * s * s, (4.0 - 2.0) * c * s, 0.0],
+        [(4.0 - 2.0) * c * s, 4.0 * s * s + 2.0 * c * c, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    assert!((largest_eigenvalue_symmetric3(a) - 4.0).abs() < 1e-5);
+    // [[2, 1, 0], [1, 2, 1], [0, 1, 2]]: eigenvalues 2 − √2, 2, 2 + √2.
+    let b = [[2.0, 1.0, 0.0], [1.0, 2.0, 1.0], [0.0, 1.0, 2.0]];
+    assert!((largest_eigenvalue_symmetric3(b) - (2.0 + 2.0f32.sqrt())).abs() < 1e-5);
+    assert_eq!(largest_eigenvalue_symmetric3([[0.0; 3]; 3]), 0.0);
+}
