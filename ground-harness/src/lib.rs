@@ -1,0 +1,11 @@
+//! Ground segment of the landing toolchain: the physics of the binary
+//! asteroid (gravity models, CR3BP dynamics, integration with event location,
+//! surface contact), uncertainty propagation and the analyses that produce the
+//! flight tables.
+//!
+//! This crate runs on the ground only (`std`); it never becomes a dependency
+//! of a flight crate. Internally it works in dimensionless CR3BP units; every
+//! user-facing number is SI.
+
+pub mod gravity;
+pub mod integrator;
