@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Cross-build the flight crates for the on-board target and print their code
+# size and static RAM.
+#
+# Installs what it needs first: the pinned toolchain with the target and
+# llvm-tools listed in rust-toolchain.toml (rustup does not add listed
+# targets by itself).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+target=thumbv7em-none-eabihf
+rustup toolchain install >/dev/null 2>&1 || rustup toolchain install
+rustup target add "$target" >/dev/null
+rustup component add llvm-tools >/dev/null
+
+echo "== cross-building tables and fsw-core for $target (release, with and without defmt)"
+cargo build --release --target "$target" -p tables -p fsw-core
+cargo build --release --target "$target" -p tables -p fsw-core --features fsw-core/defmt
+cargo build --release --target "$target" -p fsw-core --bin size_probe --features size-probe
+
+sysroot=$(rustc --print sysroot)
+llvm_size=$(find "$sysroot" -name llvm-size -type f | head -n 1)
+probe=target/$target/release/size_probe
+
+echo
+echo "== flight core linked into a minimal image ($probe)"
+echo "   (link handler -> table store, every table decoder, dump encoder, decision)"
+"$llvm_size" -A "$probe" | awk '
+  $1 ~ /^\.(text|rodata|data|bss|ARM\.exidx)$/ { printf "   %-12s %9d bytes\n", $1, $2; s[$1] = $2 }
+  END {
+    printf "   %-12s %9d bytes (.text + .rodata + .data + .ARM.exidx)\n", "flash", s[".text"] + s[".rodata"] + s[".data"] + s[".ARM.exidx"]
+    printf "   %-12s %9d bytes (.data + .bss; the table store is the .bss)\n", "static RAM", s[".data"] + s[".bss"]
+  }'
+echo
+echo "== largest flight-core symbols"
+"$(dirname "$llvm_size")/llvm-nm" --size-sort -S -C --radix=d "$probe" | tail -n 8 |
+  awk '{ name = $4; for (i = 5; i <= NF; i++) name = name " " $i; printf "   %8d  %s\n", $2, name }'
