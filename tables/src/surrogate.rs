@@ -63,6 +63,20 @@ pub struct InputSpec<S> {
     pub role: InputRole,
 }
 
+impl<S: Copy> InputSpec<S> {
+    /// The same input with its box converted by `convert` (e.g. f64 → f32).
+    pub fn map_scalar<T>(&self, convert: impl Fn(S) -> T) -> InputSpec<T> {
+        InputSpec {
+            name: self.name.clone(),
+            unit: self.unit.clone(),
+            lo: convert(self.lo),
+            hi: convert(self.hi),
+            measure: self.measure,
+            role: self.role,
+        }
+    }
+}
+
 /// One surrogate output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OutputSpec<S> {
@@ -73,6 +87,17 @@ pub struct OutputSpec<S> {
     /// Validated maximum absolute error of the surrogate for this output
     /// (against Monte Carlo truth, plus quantisation), ≥ 0.
     pub error_bound: S,
+}
+
+impl<S: Copy> OutputSpec<S> {
+    /// The same output with its error bound converted by `convert`.
+    pub fn map_scalar<T>(&self, convert: impl Fn(S) -> T) -> OutputSpec<T> {
+        OutputSpec {
+            name: self.name.clone(),
+            unit: self.unit.clone(),
+            error_bound: convert(self.error_bound),
+        }
+    }
 }
 
 /// A sparse multivariate Chebyshev surrogate, generic over its scalar: the

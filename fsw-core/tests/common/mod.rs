@@ -111,19 +111,12 @@ pub fn to_f32(table: &SurrogateTable<f64>) -> SurrogateTable<f32> {
     let inputs: Vec<_> = table
         .inputs
         .iter()
-        .map(|i| InputSpec {
-            name: i.name.clone(),
-            unit: i.unit.clone(),
-            lo: i.lo as f32,
-            hi: i.hi as f32,
-            measure: i.measure,
-            role: i.role,
-        })
+        .map(|i| i.map_scalar(|v| v as f32))
         .collect();
     let outputs: Vec<_> = table
         .outputs
         .iter()
-        .map(|o| output(&o.name, &o.unit, o.error_bound as f32))
+        .map(|o| o.map_scalar(|v| v as f32))
         .collect();
     let mut out = SurrogateTable::new(&inputs, &outputs, table.max_degree).unwrap();
     for t in 0..usize::from(table.n_terms) {
