@@ -7,5 +7,12 @@
 //! of a flight crate. Internally it works in dimensionless CR3BP units; every
 //! user-facing number is SI.
 
+pub mod contact;
+pub mod dynamics;
 pub mod gravity;
 pub mod integrator;
+pub mod nci;
+pub mod plots;
+pub mod rocks;
+pub mod scenario;
+pub mod units;

@@ -1,0 +1,178 @@
+//! How a propagation ended.
+
+use super::ellipsoid::LatitudeLongitude;
+
+/// A point on a body's surface: position in its body frame (caller's
+/// length unit) and planetocentric coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceSite {
+    /// Position in the body frame.
+    pub position: [f64; 3],
+    /// Planetocentric latitude/longitude.
+    pub coordinates: LatitudeLongitude,
+}
+
+/// The end of one propagation. Every propagation ends in exactly one of
+/// these, and every one is reported (model.md §3). Times, lengths and
+/// speeds are in the propagation's units; `bounces` counts impacts on
+/// Dimorphos.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Outcome {
+    /// Came to rest on Dimorphos, fixed to its surface from then on.
+    Settled {
+        /// Resting point, Dimorphos body frame.
+        site: SurfaceSite,
+        /// Time of the impact that settled it.
+        time: f64,
+        /// Impacts on Dimorphos including the settling one.
+        bounces: u32,
+    },
+    /// Left the system: distance from the barycentre beyond the escape
+    /// radius.
+    Escaped {
+        /// Time the escape radius was crossed.
+        time: f64,
+        /// Distance from the barycentre at that time.
+        distance_from_barycentre: f64,
+        /// Impacts on Dimorphos before escaping.
+        bounces: u32,
+    },
+    /// Hit Didymos (the primary); no bounce is modelled there.
+    CrashedOnPrimary {
+        /// Time of the impact.
+        time: f64,
+        /// Impact point, Didymos body frame at that time.
+        site: SurfaceSite,
+        /// Impact speed relative to Didymos's surface.
+        speed: f64,
+        /// Impacts on Dimorphos before the crash.
+        bounces: u32,
+    },
+    /// Still in flight (or still bouncing) at the final time.
+    InFlight {
+        /// The final time.
+        time: f64,
+        /// Impacts on Dimorphos so far.
+        bounces: u32,
+    },
+    /// Reached the deployment distance from the barycentre (only when the
+    /// propagation asks for that event: the backward runs of the
+    /// minimum-touchdown-velocity search).
+    ReachedDeploymentDistance {
+        /// Time the distance was reached.
+        time: f64,
+        /// Impacts on Dimorphos before.
+        bounces: u32,
+    },
+    /// Re-impacted Dimorphos in a propagation that does not bounce (the
+    /// backward runs of the minimum-touchdown-velocity search).
+    ImpactedWithoutBounce {
+        /// Time of the impact.
+        time: f64,
+        /// Impact point, Dimorphos body frame.
+        site: SurfaceSite,
+        /// Impacts before (always 0).
+        bounces: u32,
+    },
+    /// The integrator could not continue (step size underflow, step budget
+    /// exhausted, non-finite state): reported, never dropped.
+    IntegrationFailed {
+        /// Time reached.
+        time: f64,
+        /// Impacts on Dimorphos so far.
+        bounces: u32,
+    },
+}
+
+/// The kind of an [`Outcome`], for counting and for CSV columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum OutcomeKind {
+    /// [`Outcome::Settled`].
+    Settled,
+    /// [`Outcome::Escaped`].
+    Escaped,
+    /// [`Outcome::CrashedOnPrimary`].
+    CrashedOnPrimary,
+    /// [`Outcome::InFlight`].
+    InFlight,
+    /// [`Outcome::ReachedDeploymentDistance`].
+    ReachedDeploymentDistance,
+    /// [`Outcome::ImpactedWithoutBounce`].
+    ImpactedWithoutBounce,
+    /// [`Outcome::IntegrationFailed`].
+    IntegrationFailed,
+}
+
+impl OutcomeKind {
+    /// All kinds, in report order.
+    pub const ALL: [OutcomeKind; 7] = [
+        Self::Settled,
+        Self::Escaped,
+        Self::CrashedOnPrimary,
+        Self::InFlight,
+        Self::ReachedDeploymentDistance,
+        Self::ImpactedWithoutBounce,
+        Self::IntegrationFailed,
+    ];
+
+    /// Stable lower-case name for files: `settled`, `escaped`,
+    /// `crashed_on_primary`, `in_flight`, `reached_deployment_distance`,
+    /// `impacted_without_bounce`, `integration_failed`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Settled => "settled",
+            Self::Escaped => "escaped",
+            Self::CrashedOnPrimary => "crashed_on_primary",
+            Self::InFlight => "in_flight",
+            Self::ReachedDeploymentDistance => "reached_deployment_distance",
+            Self::ImpactedWithoutBounce => "impacted_without_bounce",
+            Self::IntegrationFailed => "integration_failed",
+        }
+    }
+}
+
+impl Outcome {
+    /// The kind of this outcome.
+    pub fn kind(&self) -> OutcomeKind {
+        match self {
+            Self::Settled { .. } => OutcomeKind::Settled,
+            Self::Escaped { .. } => OutcomeKind::Escaped,
+            Self::CrashedOnPrimary { .. } => OutcomeKind::CrashedOnPrimary,
+            Self::InFlight { .. } => OutcomeKind::InFlight,
+            Self::ReachedDeploymentDistance { .. } => OutcomeKind::ReachedDeploymentDistance,
+            Self::ImpactedWithoutBounce { .. } => OutcomeKind::ImpactedWithoutBounce,
+            Self::IntegrationFailed { .. } => OutcomeKind::IntegrationFailed,
+        }
+    }
+
+    /// Whether the lander settled on Dimorphos.
+    pub fn is_settled(&self) -> bool {
+        matches!(self, Self::Settled { .. })
+    }
+
+    /// The time the outcome was decided.
+    pub fn time(&self) -> f64 {
+        match self {
+            Self::Settled { time, .. }
+            | Self::Escaped { time, .. }
+            | Self::CrashedOnPrimary { time, .. }
+            | Self::InFlight { time, .. }
+            | Self::ReachedDeploymentDistance { time, .. }
+            | Self::ImpactedWithoutBounce { time, .. }
+            | Self::IntegrationFailed { time, .. } => *time,
+        }
+    }
+
+    /// Impacts on Dimorphos.
+    pub fn bounces(&self) -> u32 {
+        match self {
+            Self::Settled { bounces, .. }
+            | Self::Escaped { bounces, .. }
+            | Self::CrashedOnPrimary { bounces, .. }
+            | Self::InFlight { bounces, .. }
+            | Self::ReachedDeploymentDistance { bounces, .. }
+            | Self::ImpactedWithoutBounce { bounces, .. }
+            | Self::IntegrationFailed { bounces, .. } => *bounces,
+        }
+    }
+}
