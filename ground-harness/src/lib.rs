@@ -13,6 +13,7 @@ pub mod gravity;
 pub mod integrator;
 pub mod nci;
 pub mod plots;
+pub mod propagation;
 pub mod rocks;
 pub mod scenario;
 pub mod units;

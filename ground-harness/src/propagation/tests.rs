@@ -1,0 +1,263 @@
+//! Propagation tests: located touchdowns, bounce invariants on real
+//! trajectories, settling, outcomes, backward runs.
+
+#![allow(clippy::needless_range_loop)]
+
+use super::*;
+use crate::contact::{ContactParameters, Outcome};
+use crate::scenario::Scenario;
+
+fn propagator(restitution: f64) -> Propagator {
+    let scenario = Scenario::builtin("didymos-post-impact").unwrap();
+    let base = Propagator::from_scenario(&scenario).unwrap();
+    base.with_contact(ContactParameters::smooth(restitution))
+        .unwrap()
+}
+
+fn crater(speed_m_s: f64, impact_angle_deg: f64) -> LandingCondition {
+    LandingCondition {
+        latitude_deg: 0.0,
+        longitude_deg: 90.0,
+        speed_m_s,
+        impact_angle_deg,
+        azimuth_deg: 30.0,
+    }
+}
+
+#[test]
+fn every_located_touchdown_is_on_the_surface_to_1e_12() {
+    let p = propagator(0.6);
+    let span = p.units().time_from_h(12.0);
+    let trajectory = p
+        .propagate(&Request::from_landing(0.0, crater(0.03, 40.0), span))
+        .unwrap();
+    assert!(trajectory.impacts.len() >= 3, "{:?}", trajectory.outcome);
+    let surface = p.dimorphos().surface();
+    let mut worst = 0.0f64;
+    for impact in trajectory.impacts.iter().skip(1) {
+        worst = worst.max((surface.surface_function(impact.position) - 1.0).abs());
+    }
+    println!(
+        "{} impacts, worst |E − 1| = {worst:.1e}, outcome {:?}",
+        trajectory.impacts.len(),
+        trajectory.outcome.kind()
+    );
+    assert!(worst <= TOUCHDOWN_TOLERANCE);
+}
+
+#[test]
+fn bounces_on_real_trajectories_keep_their_invariants() {
+    let restitution = 0.6;
+    let p = propagator(restitution);
+    let span = p.units().time_from_h(12.0);
+    let trajectory = p
+        .propagate(&Request::from_landing(0.0, crater(0.03, 40.0), span))
+        .unwrap();
+    let surface = p.dimorphos().surface();
+    for impact in &trajectory.impacts {
+        let n = surface.unit_normal(impact.position).unwrap();
+        let normal_before = dot(impact.velocity_before, n);
+        let normal_after = dot(impact.velocity_after, n);
+        // Normal kinetic energy scales by exactly ε².
+        let ratio = normal_after * normal_after / (normal_before * normal_before);
+        assert!((ratio - restitution * restitution).abs() < 1e-12, "{ratio}");
+        // Tangential velocity is preserved.
+        for k in 0..3 {
+            let tangential_before = impact.velocity_before[k] - normal_before * n[k];
+            let tangential_after = impact.velocity_after[k] - normal_after * n[k];
+            assert!((tangential_before - tangential_after).abs() < 1e-15);
+        }
+    }
+    // Every arc between impacts starts at the impact point with the
+    // bounced velocity: the samples at the impact times agree.
+    for impact in trajectory.impacts.iter().skip(1) {
+        assert!(trajectory.samples.iter().any(|s| s.t == impact.time));
+    }
+}
+
+#[test]
+fn a_perpendicular_drop_with_zero_restitution_settles_at_once() {
+    let p = propagator(0.0);
+    let trajectory = p
+        .propagate(&Request::from_landing(0.0, crater(0.05, 0.0), 1.0))
+        .unwrap();
+    match trajectory.outcome {
+        Outcome::Settled { bounces, time, .. } => {
+            assert_eq!(bounces, 1);
+            assert_eq!(time, 0.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(&trajectory.end_state[3..], &[0.0; 3]);
+    assert_eq!(trajectory.statistics.function_evaluations, 0);
+}
+
+#[test]
+fn a_drop_from_above_lands_and_settles_on_dimorphos() {
+    let p = propagator(0.3);
+    let units = *p.units();
+    // 30 m above the leading-side crater, at rest relative to Dimorphos.
+    let centre = p.dynamics().secondary_position();
+    let b = p.dimorphos().surface().semi_axes()[1];
+    let start = [centre[0], b + units.length_from_m(30.0), 0.0, 0.0, 0.0, 0.0];
+    let trajectory = p
+        .propagate(&Request {
+            sample_interval: Some(units.time_from_s(60.0)),
+            ..Request::from_state(0.0, start, units.time_from_h(12.0))
+        })
+        .unwrap();
+    assert!(trajectory.outcome.is_settled(), "{:?}", trajectory.outcome);
+    let first = &trajectory.impacts[0];
+    // Free fall from 30 m in ~Dimorphos' surface gravity (~5e-5 m/s²) and
+    // the centrifugal/tidal terms: a touchdown after roughly 0.5–1.5 h at
+    // about 5 cm/s or less.
+    let hours = units.time_to_h(first.time);
+    let speed = units.speed_to_m_s(first.speed_before);
+    println!(
+        "first touchdown after {hours:.2} h at {:.2} cm/s",
+        speed * 100.0
+    );
+    assert!(hours > 0.2 && hours < 3.0);
+    assert!(speed > 0.005 && speed < 0.1);
+    // Samples are in time order and the last one is the resting state.
+    assert!(trajectory.samples.windows(2).all(|w| w[0].t <= w[1].t));
+    assert_eq!(
+        trajectory.samples.last().unwrap().state,
+        trajectory.end_state
+    );
+}
+
+#[test]
+fn fast_departures_escape_and_slow_ones_do_not() {
+    let p = propagator(0.9);
+    let span = p.units().time_from_h(12.0);
+    let fast = p
+        .propagate(&Request::from_landing(0.0, crater(0.5, 10.0), span))
+        .unwrap();
+    assert!(
+        matches!(
+            fast.outcome,
+            Outcome::Escaped { .. } | Outcome::CrashedOnPrimary { .. }
+        ),
+        "{:?}",
+        fast.outcome
+    );
+    let slow = p
+        .propagate(&Request::from_landing(0.0, crater(0.01, 10.0), span))
+        .unwrap();
+    assert!(slow.outcome.is_settled() || matches!(slow.outcome, Outcome::InFlight { .. }));
+}
+
+#[test]
+fn backward_runs_reach_the_deployment_distance_or_stop_at_dimorphos() {
+    let p = propagator(0.5);
+    let units = *p.units();
+    // Leave the far side fast and outward: backward in time from a touchdown
+    // with speed v along −n̂ is forward in time from the site with +v n̂.
+    let span = -units.time_from_h(12.0);
+    let request = |speed_m_s: f64| Request {
+        impacts: ImpactMode::Stop,
+        stop_at_deployment_distance: true,
+        ..Request::from_state(0.0, touchdown_state(&p, speed_m_s), span)
+    };
+    let fast = p.propagate(&request(0.3)).unwrap();
+    assert!(
+        matches!(fast.outcome, Outcome::ReachedDeploymentDistance { .. }),
+        "{:?}",
+        fast.outcome
+    );
+    assert!(fast.end_time < 0.0);
+    let radius = norm(position(&fast.end_state));
+    assert!((radius - p.deployment_radius()).abs() < 1e-9);
+    let slow = p.propagate(&request(0.02)).unwrap();
+    assert!(
+        matches!(slow.outcome, Outcome::ImpactedWithoutBounce { .. }),
+        "{:?}",
+        slow.outcome
+    );
+}
+
+/// A state at the anti-Didymos point (latitude 0°, longitude 0°) with
+/// velocity −v n̂ (a perpendicular touchdown).
+fn touchdown_state(p: &Propagator, speed_m_s: f64) -> [f64; 6] {
+    let (site, v) = p
+        .landing_state(&LandingCondition {
+            longitude_deg: 0.0,
+            ..crater(speed_m_s, 0.0)
+        })
+        .unwrap();
+    let centre = p.dynamics().secondary_position();
+    [site[0] + centre[0], site[1], site[2], v[0], v[1], v[2]]
+}
+
+#[test]
+fn forward_then_backward_returns_to_the_start() {
+    let p = propagator(0.5);
+    let units = *p.units();
+    // A free arc well away from both bodies.
+    let start = [0.3, 0.9, 0.05, 0.02, -0.01, 0.0];
+    let span = units.time_from_h(6.0);
+    let forward = p.propagate(&Request::from_state(0.0, start, span)).unwrap();
+    assert!(matches!(forward.outcome, Outcome::InFlight { .. }));
+    let back = p
+        .propagate(&Request::from_state(
+            forward.end_time,
+            forward.end_state,
+            -span,
+        ))
+        .unwrap();
+    for k in 0..6 {
+        assert!((back.end_state[k] - start[k]).abs() < 1e-8, "component {k}");
+    }
+    assert!(back.end_time.abs() < 1e-12);
+}
+
+#[test]
+fn landing_conditions_are_validated_and_mapped() {
+    let p = propagator(0.5);
+    for bad in [
+        LandingCondition {
+            speed_m_s: 0.0,
+            ..crater(0.0, 0.0)
+        },
+        LandingCondition {
+            impact_angle_deg: 90.0,
+            ..crater(0.1, 0.0)
+        },
+        LandingCondition {
+            latitude_deg: 91.0,
+            ..crater(0.1, 0.0)
+        },
+        LandingCondition {
+            azimuth_deg: f64::NAN,
+            ..crater(0.1, 0.0)
+        },
+    ] {
+        assert!(p.landing_state(&bad).is_err(), "{bad:?}");
+    }
+    // At the crater the normal is +y: a 0° touchdown comes straight down −y;
+    // a 90°-azimuth, 60° one has its tangential part along n̂ × (−x) = +z?
+    let (site, v) = p.landing_state(&crater(0.1, 0.0)).unwrap();
+    assert!(site[0].abs() < 1e-15 && site[2].abs() < 1e-15 && site[1] > 0.0);
+    let speed = p.units().speed_from_m_s(0.1);
+    assert!((v[1] + speed).abs() < 1e-15 && v[0].abs() < 1e-15);
+    let (_, v) = p
+        .landing_state(&LandingCondition {
+            azimuth_deg: 0.0,
+            ..crater(0.1, 60.0)
+        })
+        .unwrap();
+    // Azimuth 0: tangential part along the projected −x axis.
+    assert!((v[0] + speed * 60f64.to_radians().sin()).abs() < 1e-15);
+    assert!((v[1] + speed * 60f64.to_radians().cos()).abs() < 1e-15);
+    // Starting inside a body is refused.
+    let centre = p.dynamics().secondary_position();
+    assert!(
+        p.propagate(&Request::from_state(
+            0.0,
+            [centre[0], 0.0, 0.0, 0.0, 0.0, 0.0],
+            1.0
+        ))
+        .is_err()
+    );
+}
