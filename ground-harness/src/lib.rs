@@ -7,6 +7,7 @@
 //! of a flight crate. Internally it works in dimensionless CR3BP units; every
 //! user-facing number is SI.
 
+pub mod cli;
 pub mod contact;
 pub mod dynamics;
 pub mod gravity;

@@ -1,0 +1,95 @@
+//! The `ground` command line: every user-facing analysis, with the embedded
+//! default scenario so that each command runs with no set-up.
+//!
+//! Every command takes `--scenario NAME|FILE` (an embedded scenario or a
+//! TOML file overriding one) and writes its files under `--out DIR`
+//! (default `out/<command>`). Numbers in files and on screen are SI.
+
+mod args;
+mod figures;
+mod output;
+mod propagate;
+mod rocks;
+mod scenario;
+
+pub use output::OutputDir;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Ground segment for ballistic landings on Dimorphos.
+#[derive(Debug, Parser)]
+#[command(name = "ground", version, about, long_about = None)]
+pub struct Cli {
+    /// What to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Scenarios: show the resolved parameters.
+    #[command(subcommand)]
+    Scenario(scenario::ScenarioCommand),
+    /// Propagate one trajectory (CSV, event log, PNG projections).
+    Propagate(propagate::PropagateArgs),
+    /// Rocks: fit the Beta distribution of the perturbed-normal tilt.
+    #[command(subcommand)]
+    Rocks(rocks::RocksCommand),
+}
+
+/// Parse the command line and run; errors go to stderr with exit code 1,
+/// usage errors (from clap) with 2.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Run a parsed command.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Scenario(command) => scenario::run(command),
+        Command::Propagate(args) => propagate::run(args),
+        Command::Rocks(command) => rocks::run(command),
+    }
+}
+
+/// A command's failure, with the context a user needs (file, field, value).
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The scenario could not be loaded or is invalid.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// A propagation could not be set up.
+    #[error(transparent)]
+    Propagation(#[from] crate::propagation::PropagationError),
+    /// A file could not be written or read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        source: std::io::Error,
+    },
+    /// A plot could not be drawn.
+    #[error("plot {path}: {message}")]
+    Plot {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// An argument value is invalid (named, with what was expected).
+    #[error("{0}")]
+    Argument(String),
+    /// Anything else, described.
+    #[error("{0}")]
+    Other(String),
+}

@@ -1,0 +1,349 @@
+//! `ground propagate`: one trajectory, from an initial state or from a
+//! landing condition, to its outcome; writes the trajectory (CSV, SI), the
+//! event log (every bounce), a Markdown summary and PNG projections.
+
+use super::args::{ContactArgs, LandingArgs, parse_state, propagator};
+use super::figures::{body_outlines, position_m};
+use super::output::{csv_error, plot_error};
+use super::scenario::ScenarioArgs;
+use super::{CliError, OutputDir};
+use crate::contact::Outcome;
+use crate::plots::{Figure, scatter_projections};
+use crate::propagation::{Propagator, Request, Start, Trajectory};
+use crate::units::Units;
+use std::path::PathBuf;
+
+/// Arguments of `ground propagate`.
+#[derive(Debug, clap::Args)]
+pub struct PropagateArgs {
+    /// Scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Start from this synodic state instead of a landing condition:
+    /// x,y,z,vx,vy,vz in m and m/s from the barycentre (x towards
+    /// Dimorphos, z along the orbit normal).
+    #[arg(long, value_parser = parse_state, allow_hyphen_values = true)]
+    pub state: Option<[f64; 6]>,
+    /// Landing condition (used unless --state is given): the first bounce
+    /// is applied at t = 0.
+    #[command(flatten)]
+    pub landing: LandingArgs,
+    /// Contact overrides.
+    #[command(flatten)]
+    pub contact: ContactArgs,
+    /// Duration (h); default: the scenario's final time.
+    #[arg(long)]
+    pub hours: Option<f64>,
+    /// Integrate backwards in time (no bouncing: a touchdown ends the run).
+    #[arg(long)]
+    pub backward: bool,
+    /// Trajectory output interval (s).
+    #[arg(long, default_value_t = 60.0)]
+    pub sample_interval_s: f64,
+    /// Seed of the rock draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory (default out/propagate).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Run `ground propagate`.
+pub fn run(args: PropagateArgs) -> Result<(), CliError> {
+    let scenario = args.scenario.load()?;
+    let propagator = propagator(&scenario, &args.contact)?;
+    let units = *propagator.units();
+    let hours = args.hours.unwrap_or(scenario.outcome.final_time_h);
+    if !(hours.is_finite() && hours > 0.0) {
+        return Err(CliError::Argument(format!(
+            "--hours {hours}: expected a positive duration in hours"
+        )));
+    }
+    if !(args.sample_interval_s.is_finite() && args.sample_interval_s > 0.0) {
+        return Err(CliError::Argument(format!(
+            "--sample-interval-s {}: expected a positive interval in seconds",
+            args.sample_interval_s
+        )));
+    }
+    let span = units.time_from_h(hours) * if args.backward { -1.0 } else { 1.0 };
+    let start = match args.state {
+        Some(state_si) => {
+            let r = units.position_from_m([state_si[0], state_si[1], state_si[2]]);
+            let v = units.velocity_from_m_s([state_si[3], state_si[4], state_si[5]]);
+            Start::State {
+                t0: 0.0,
+                state: [r[0], r[1], r[2], v[0], v[1], v[2]],
+            }
+        }
+        None => Start::Landing {
+            t0: 0.0,
+            condition: args.landing.condition(),
+        },
+    };
+    let request = Request {
+        start,
+        span,
+        impacts: if args.backward {
+            crate::propagation::ImpactMode::Stop
+        } else {
+            crate::propagation::ImpactMode::Bounce
+        },
+        stop_at_deployment_distance: args.backward,
+        sample_interval: Some(units.time_from_s(args.sample_interval_s)),
+        run_seed: args.seed,
+        sample_index: 0,
+    };
+    if args.backward && matches!(start, Start::Landing { .. }) {
+        return Err(CliError::Argument(
+            "--backward needs --state (the touchdown state to integrate back from)".into(),
+        ));
+    }
+    let trajectory = propagator.propagate(&request)?;
+    let out = OutputDir::new(args.out.as_deref(), "propagate")?;
+    write_trajectory(&out, &propagator, &trajectory)?;
+    write_events(&out, &units, &trajectory)?;
+    let figures = plot(&out, &propagator, &trajectory)?;
+    let summary = summary(
+        &scenario.source.label(),
+        &args,
+        &units,
+        &trajectory,
+        &figures,
+    );
+    out.write("summary.md", &summary)?;
+    print!("{summary}");
+    println!("files in {}", out.root().display());
+    Ok(())
+}
+
+fn write_trajectory(
+    out: &OutputDir,
+    propagator: &Propagator,
+    trajectory: &Trajectory,
+) -> Result<(), CliError> {
+    let units = propagator.units();
+    let path = out.path("trajectory.csv");
+    let mut csv = out.csv("trajectory.csv")?;
+    csv.write_record([
+        "t_h",
+        "x_m",
+        "y_m",
+        "z_m",
+        "vx_m_s",
+        "vy_m_s",
+        "vz_m_s",
+        "distance_from_dimorphos_m",
+    ])
+    .map_err(|e| csv_error(&path, e))?;
+    for sample in &trajectory.samples {
+        let s = sample.state;
+        let r = units.position_to_m([s[0], s[1], s[2]]);
+        let v = units.velocity_to_m_s([s[3], s[4], s[5]]);
+        let d = position_m(propagator, [s[0], s[1], s[2]], true);
+        let distance = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let row: Vec<String> = [
+            units.time_to_h(sample.t),
+            r[0],
+            r[1],
+            r[2],
+            v[0],
+            v[1],
+            v[2],
+            distance,
+        ]
+        .iter()
+        .map(|v| format!("{v:.9e}"))
+        .collect();
+        csv.write_record(&row).map_err(|e| csv_error(&path, e))?;
+    }
+    csv.flush().map_err(|source| CliError::Io { path, source })
+}
+
+fn write_events(out: &OutputDir, units: &Units, trajectory: &Trajectory) -> Result<(), CliError> {
+    let path = out.path("events.csv");
+    let mut csv = out.csv("events.csv")?;
+    csv.write_record([
+        "bounce",
+        "t_h",
+        "latitude_deg",
+        "longitude_deg",
+        "speed_cm_s",
+        "impact_angle_deg",
+        "normal_speed_before_mm_s",
+        "normal_speed_after_mm_s",
+        "restitution",
+        "rock_tilt_deg",
+        "ground_rebound",
+    ])
+    .map_err(|e| csv_error(&path, e))?;
+    for impact in &trajectory.impacts {
+        csv.write_record([
+            (impact.impact_index + 1).to_string(),
+            format!("{:.9}", units.time_to_h(impact.time)),
+            format!("{:.6}", impact.site.latitude_deg()),
+            format!("{:.6}", impact.site.longitude_deg()),
+            format!("{:.6}", units.speed_to_cm_s(impact.speed_before)),
+            format!("{:.6}", impact.impact_angle_deg()),
+            format!("{:.6}", units.speed_to_mm_s(impact.normal_speed_before)),
+            format!("{:.6}", units.speed_to_mm_s(impact.normal_speed_after)),
+            format!("{}", impact.restitution),
+            format!("{:.6}", impact.perturbation_tilt_deg()),
+            impact.ground_rebound.to_string(),
+        ])
+        .map_err(|e| csv_error(&path, e))?;
+    }
+    csv.flush().map_err(|source| CliError::Io { path, source })
+}
+
+fn plot(
+    out: &OutputDir,
+    propagator: &Propagator,
+    trajectory: &Trajectory,
+) -> Result<Vec<PathBuf>, CliError> {
+    let mut written = Vec::new();
+    for (name, title, centred) in [
+        (
+            "trajectory_system.png",
+            "Trajectory, synodic frame, origin at the barycentre",
+            false,
+        ),
+        (
+            "trajectory_dimorphos.png",
+            "Trajectory, synodic frame, origin at Dimorphos",
+            true,
+        ),
+    ] {
+        let track: Vec<[f64; 3]> = trajectory
+            .samples
+            .iter()
+            .map(|s| position_m(propagator, [s.state[0], s.state[1], s.state[2]], centred))
+            .collect();
+        let impacts: Vec<[f64; 3]> = trajectory
+            .impacts
+            .iter()
+            .map(|i| {
+                let c = propagator.dynamics().secondary_position();
+                position_m(
+                    propagator,
+                    [
+                        i.position[0] + c[0],
+                        i.position[1] + c[1],
+                        i.position[2] + c[2],
+                    ],
+                    centred,
+                )
+            })
+            .collect();
+        let mut bodies = body_outlines(propagator, trajectory.end_time, centred);
+        if centred {
+            // Zoomed on Dimorphos: Didymos is off the panels.
+            bodies.retain(|b| b.label == "Dimorphos");
+        }
+        let path = out.path(name);
+        scatter_projections(
+            &Figure::new(&path, title).with_size(1800, 640),
+            &impacts,
+            &[track],
+            &bodies,
+        )
+        .map_err(|e| plot_error(&path, e))?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+fn summary(
+    scenario: &str,
+    args: &PropagateArgs,
+    units: &Units,
+    trajectory: &Trajectory,
+    figures: &[PathBuf],
+) -> String {
+    use std::fmt::Write;
+    let mut text = String::new();
+    let _ = writeln!(text, "# ground propagate\n");
+    let _ = writeln!(text, "- scenario: {scenario}");
+    match args.state {
+        Some(s) => {
+            let _ = writeln!(text, "- start: state {s:?} (m, m/s, synodic)");
+        }
+        None => {
+            let l = args.landing;
+            let _ = writeln!(
+                text,
+                "- start: touchdown at latitude {}°, longitude {}°, {} cm/s, impact angle {}°, azimuth {}°",
+                l.latitude_deg, l.longitude_deg, l.speed_cm_s, l.impact_angle_deg, l.azimuth_deg
+            );
+        }
+    }
+    let _ = writeln!(
+        text,
+        "- outcome: **{}** at t = {:.4} h after {} bounce(s)",
+        trajectory.outcome.kind().as_str(),
+        units.time_to_h(trajectory.outcome.time()),
+        trajectory.outcome.bounces()
+    );
+    match trajectory.outcome {
+        Outcome::Settled { site, .. } => {
+            let _ = writeln!(
+                text,
+                "- resting site: latitude {:.3}°, longitude {:.3}°",
+                site.coordinates.latitude_deg(),
+                site.coordinates.longitude_deg()
+            );
+        }
+        Outcome::CrashedOnPrimary { speed, .. } => {
+            let _ = writeln!(
+                text,
+                "- impact speed on Didymos: {:.2} cm/s",
+                units.speed_to_cm_s(speed)
+            );
+        }
+        Outcome::Escaped {
+            distance_from_barycentre,
+            ..
+        } => {
+            let _ = writeln!(
+                text,
+                "- escape radius crossed at {:.0} m",
+                units.length_to_m(distance_from_barycentre)
+            );
+        }
+        _ => {}
+    }
+    let s = trajectory.statistics;
+    let _ = writeln!(
+        text,
+        "- integrator: {} accepted / {} rejected steps, {} derivative evaluations",
+        s.accepted_steps, s.rejected_steps, s.function_evaluations
+    );
+    if !trajectory.impacts.is_empty() {
+        let _ = writeln!(
+            text,
+            "\n| bounce | t (h) | latitude (deg) | longitude (deg) | speed (cm/s) | impact angle (deg) |\n|---:|---:|---:|---:|---:|---:|"
+        );
+        for impact in &trajectory.impacts {
+            let _ = writeln!(
+                text,
+                "| {} | {:.4} | {:.2} | {:.2} | {:.3} | {:.1} |",
+                impact.impact_index + 1,
+                units.time_to_h(impact.time),
+                impact.site.latitude_deg(),
+                impact.site.longitude_deg(),
+                units.speed_to_cm_s(impact.speed_before),
+                impact.impact_angle_deg()
+            );
+        }
+    }
+    let _ = writeln!(
+        text,
+        "\nfiles: trajectory.csv, events.csv, {}",
+        figures
+            .iter()
+            .filter_map(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    text
+}
