@@ -35,3 +35,12 @@ echo
 echo "== largest flight-core symbols"
 "$(dirname "$llvm_size")/llvm-nm" --size-sort -S -C --radix=d "$probe" | tail -n 8 |
   awk '{ name = $4; for (i = 5; i <= NF; i++) name = name " " $i; printf "   %8d  %s\n", $2, name }'
+echo
+echo "== largest stack frames (bytes reserved by one function's prologue; the"
+echo "   deepest call chain adds a few such frames)"
+"$(dirname "$llvm_size")/llvm-objdump" -d --no-show-raw-insn "$probe" |
+  awk '/^[0-9a-f]+ <.*>:$/ { fn = $2; frame[fn] = 0 }
+       /sub(\.w)?[ \t]+sp, (sp, )?#/ { n = $NF; sub(/^#/, "", n); frame[fn] += (n ~ /^0x/) ? hex(n) : n + 0 }
+       function hex(s,   i, v, c) { v = 0; s = tolower(substr(s, 3)); for (i = 1; i <= length(s); i++) { c = index("0123456789abcdef", substr(s, i, 1)) - 1; v = v * 16 + c } return v }
+       END { for (f in frame) if (frame[f] > 0) printf "%8d  %s\n", frame[f], f }' |
+  sort -rn | head -n 5 | sed 's/^/   /; s/<//; s/>:$//'

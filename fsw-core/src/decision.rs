@@ -29,7 +29,7 @@ use crate::store::TableStore;
 use crate::surrogate::SurrogateView;
 use serde::{Deserialize, Serialize};
 use tables::capacity::{MAX_INPUTS, MAX_OUTPUTS};
-use tables::{InputRole, LimitsTable, SettleBoundaryTable, SurrogateTable};
+use tables::{InputRole, LimitsTable, SettleBoundaryTable, SurrogateTable, TablePayload};
 
 /// The two decision points; the value is the id of the limits table used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -85,6 +85,8 @@ impl Reasons {
     pub const FOOTPRINT: Reasons = Reasons(1 << 11);
     /// Settle probability under the requirement.
     pub const SETTLE_PROBABILITY: Reasons = Reasons(1 << 12);
+    /// A table given to [`decide_with_tables`] fails its validation.
+    pub const INVALID_TABLE: Reasons = Reasons(1 << 13);
 
     /// No reason.
     pub const NONE: Reasons = Reasons(0);
@@ -158,24 +160,36 @@ pub struct Decision {
     pub margins: Option<Margins>,
 }
 
-/// Largest eigenvalue of a symmetric 3×3 matrix (closed form, Smith 1961).
+/// Largest eigenvalue of a symmetric 3×3 matrix (closed form, Smith 1961),
+/// or NaN if the matrix is not finite. The matrix is scaled by its largest
+/// entry first, so that the cubic terms cannot overflow, and the result is
+/// never below the largest diagonal entry (a lower bound of λ_max that the
+/// closed form can undershoot by rounding for near-degenerate spectra).
 pub fn largest_eigenvalue_symmetric3(a: [[f32; 3]; 3]) -> f32 {
-    let [[a00, a01, a02], [_, a11, a12], [_, _, a22]] = a;
+    if a.iter().flatten().any(|v| !v.is_finite()) {
+        return f32::NAN;
+    }
+    let scale = a.iter().flatten().fold(0.0f32, |m, v| m.max(v.abs()));
+    if scale == 0.0 {
+        return 0.0;
+    }
+    let [[a00, a01, a02], [_, a11, a12], [_, _, a22]] = a.map(|row| row.map(|v| v / scale));
+    let diagonal_max = a00.max(a11).max(a22);
     let off = a01 * a01 + a02 * a02 + a12 * a12;
     if off == 0.0 {
-        return a00.max(a11).max(a22);
+        return diagonal_max * scale;
     }
     let q = (a00 + a11 + a22) / 3.0;
     let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
     let p = libm::sqrtf((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0);
     if p.is_nan() || p <= 0.0 {
-        return q;
+        return q.max(diagonal_max) * scale;
     }
     let det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
         + a02 * (a01 * a12 - b11 * a02);
     let r = (det / (p * p * p) / 2.0).clamp(-1.0, 1.0);
     let phi = libm::acosf(r) / 3.0;
-    q + 2.0 * p * libm::cosf(phi)
+    (q + 2.0 * p * libm::cosf(phi)).max(diagonal_max) * scale
 }
 
 /// Take the decision at `point` for the navigated state `navigated` with
@@ -223,7 +237,21 @@ pub fn decide_with_tables(
     boundary: &SettleBoundaryTable,
     navigated: &[f32],
 ) -> Decision {
-    let reasons = input_reasons(navigated);
+    let mut reasons = input_reasons(navigated);
+    // Tables from the store were validated on upload; these were not.
+    let valid = surrogate.check().is_ok()
+        && TablePayload::validate(limits).is_ok()
+        && TablePayload::validate(boundary).is_ok();
+    if !valid {
+        reasons.insert(Reasons::INVALID_TABLE);
+        return Decision {
+            point,
+            go: false,
+            reasons,
+            statistics: None,
+            margins: None,
+        };
+    }
     evaluate_decision(point, surrogate, limits, boundary, navigated, reasons)
 }
 
@@ -290,7 +318,10 @@ fn evaluate_decision(
     }
     let d = view.n_inputs();
     let marginals = marginals.get(..d).unwrap_or(&[]);
-    let moments = moments_with_marginals(&view, marginals);
+    let Ok(moments) = moments_with_marginals(&view, marginals) else {
+        reasons.insert(Reasons::NUMERICAL_FAILURE);
+        return no_go(reasons);
+    };
 
     let output = |o: u8| usize::from(o);
     let error_bound = |o: u8| {
@@ -326,7 +357,20 @@ fn evaluate_decision(
         let [mx, my, mz] = mean_position;
         libm::sqrtf((mx - tx) * (mx - tx) + (my - ty) * (my - ty) + (mz - tz) * (mz - tz))
     };
-    let sigma = libm::sqrtf(largest_eigenvalue_symmetric3(position_covariance).max(0.0));
+    // A negative variance or a NaN eigenvalue is a numerical failure, never
+    // a zero footprint.
+    let lambda_max = largest_eigenvalue_symmetric3(position_covariance);
+    let variances_valid = (0..3).all(|k| {
+        position_covariance
+            .get(k)
+            .and_then(|row| row.get(k))
+            .is_some_and(|v| *v >= 0.0)
+    });
+    let sigma = if variances_valid && lambda_max >= 0.0 {
+        libm::sqrtf(lambda_max)
+    } else {
+        f32::NAN
+    };
     let speed = mean(limits.touchdown_speed_output);
     let angle = mean(limits.impact_angle_output);
 
@@ -419,7 +463,16 @@ fn settle_fraction(
         let (Some(&speed), Some(&angle)) = (out.get(speed_output), out.get(angle_output)) else {
             continue;
         };
-        if !(angle >= lo && angle <= hi) {
+        // The true angle lies within θ̂ ± e_θ (and in [0°, 90°]); all of
+        // that interval must be inside the boundary's, else no settling is
+        // credited (never extrapolate the boundary).
+        let angle_error = error_bound(limits.impact_angle_output);
+        let (low, high) = (
+            (angle - angle_error).max(0.0),
+            (angle + angle_error).min(90.0),
+        );
+        let inside = low >= lo && high <= hi;
+        if !inside {
             continue;
         }
         let v_max = series(

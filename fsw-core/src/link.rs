@@ -111,13 +111,13 @@ pub enum FrameError {
     TooLong,
     /// The output buffer is too small.
     BufferTooSmall,
-    /// Fewer bytes than a CRC, or no terminating zero.
+    /// Fewer bytes than a CRC (the terminating zero is optional).
     TooShort,
     /// The COBS encoding is broken.
     Cobs,
     /// The CRC does not match.
     Crc,
-    /// The message does not parse.
+    /// The message does not parse, or bytes follow it.
     Payload,
 }
 
@@ -162,7 +162,10 @@ pub fn decode_frame<'a, T: Deserialize<'a>>(frame: &'a mut [u8]) -> Result<T, Fr
     if u32::from_le_bytes(stored) != tables::crc32(message) {
         return Err(FrameError::Crc);
     }
-    postcard::from_bytes(message).map_err(|_| FrameError::Payload)
+    match postcard::take_from_bytes(message) {
+        Ok((value, [])) => Ok(value),
+        _ => Err(FrameError::Payload),
+    }
 }
 
 /// Apply one command frame to `store` and write the reply frame into

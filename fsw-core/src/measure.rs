@@ -22,7 +22,9 @@ pub enum Marginal<S> {
     Fixed(S),
 }
 
-/// Write E[T_n(t)] for n = 0..out.len() under `marginal`.
+/// Write E[T_n(t)] for n = 0..out.len() under `marginal`. For the truncated
+/// Gaussian at most `2·MAX_DEGREE + 1` moments are computed; entries past
+/// that are left zero (the evaluator never needs them).
 pub fn chebyshev_moments<S: Real>(marginal: Marginal<S>, out: &mut [S]) {
     match marginal {
         Marginal::Fixed(t) => fill_basis(t, out),

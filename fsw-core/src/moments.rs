@@ -6,7 +6,8 @@
 //! g_i = Π_k μ_k[i_k] and, by T_a T_b = (T_{a+b} + T_{|a−b|})/2,
 //! G_ij = Π_k (μ_k[i_k + j_k] + μ_k[|i_k − j_k|]) / 2. Then
 //! mean = Cᵀ g and Σ = Cᵀ (G − g gᵀ) C. Conditioning fixes known inputs:
-//! their μ_k[n] = T_n(t̂_k), for which the same formulas hold exactly.
+//! their μ_k[n] = T_n(t̂_k), for which the same formulas hold (and which
+//! are factored out of the covariance, see [`moments_with_marginals`]).
 
 use crate::measure::{Marginal, chebyshev_moments};
 use crate::real::Real;
@@ -70,20 +71,47 @@ pub fn conditional_moments<S: Real>(
             None => Marginal::Measure(spec.measure),
         };
     }
-    Ok(moments_with_marginals(
-        view,
-        marginals.get(..d).unwrap_or(&[]),
-    ))
+    moments_with_marginals(view, marginals.get(..d).unwrap_or(&[]))
 }
 
-/// Moments with an explicit marginal per input (d entries).
+/// Moments with an explicit marginal per input (`d` entries; a fixed value
+/// is a mapped coordinate in [−1, 1]).
+///
+/// Fixed inputs are factored out of the covariance: with F_i = Π_fixed
+/// T_{i_k}(t̂_k) and g̃, G̃ the moments over the uncertain inputs only,
+/// g_i = F_i g̃_i, G_ij = F_i F_j G̃_ij and so G_ij − g_i g_j =
+/// F_i F_j (G̃_ij − g̃_i g̃_j). Terms that depend on fixed inputs only then
+/// contribute exactly zero instead of the rounding noise of a difference of
+/// two large equal products, which matters in f32 on board.
 pub fn moments_with_marginals<S: Real>(
     view: &SurrogateView<'_, S>,
     marginals: &[Marginal<S>],
-) -> Moments<S> {
+) -> Result<Moments<S>, EvalError> {
+    let d = view.n_inputs();
+    if marginals.len() != d {
+        return Err(EvalError::InputLength {
+            expected: u8::try_from(d).unwrap_or(u8::MAX),
+        });
+    }
     let len = (2 * view.max_degree() + 1).min(MOMENT_LEN);
     let mut table: MomentTable<S> = [[S::zero(); MOMENT_LEN]; MAX_INPUTS];
-    for (row, marginal) in table.iter_mut().zip(marginals) {
+    let mut is_fixed = [false; MAX_INPUTS];
+    for (k, ((row, marginal), fixed)) in table
+        .iter_mut()
+        .zip(marginals)
+        .zip(is_fixed.iter_mut())
+        .enumerate()
+    {
+        if let Marginal::Fixed(t) = marginal {
+            let input = u8::try_from(k).unwrap_or(u8::MAX);
+            if !t.is_finite() {
+                return Err(EvalError::NonFiniteInput { input });
+            }
+            if t.abs() > S::one() {
+                return Err(EvalError::OutsideBox { input });
+            }
+            *fixed = true;
+        }
         chebyshev_moments(*marginal, row.get_mut(..len).unwrap_or(&mut []));
     }
     let m = view.n_outputs().min(MAX_OUTPUTS);
@@ -94,27 +122,38 @@ pub fn moments_with_marginals<S: Real>(
     };
     let half = S::of(0.5);
     let at = |row: &[S; MOMENT_LEN], n: usize| row.get(n).copied().unwrap_or(S::zero());
-    let basis_mean = |index: &[u8]| {
-        index
-            .iter()
-            .zip(table.iter())
-            .fold(S::one(), |p, (&n, row)| p * at(row, usize::from(n)))
+    // (F_i, g̃_i) of a term.
+    let factors = |index: &[u8]| {
+        index.iter().zip(table.iter()).zip(is_fixed.iter()).fold(
+            (S::one(), S::one()),
+            |(f, g), ((&n, row), &fixed)| {
+                let value = at(row, usize::from(n));
+                if fixed {
+                    (f * value, g)
+                } else {
+                    (f, g * value)
+                }
+            },
+        )
     };
     for (i, (index_i, coefficients_i)) in view.terms().enumerate() {
-        let g_i = basis_mean(index_i);
+        let (f_i, g_i) = factors(index_i);
         for (mean, &c) in result.mean.iter_mut().zip(coefficients_i) {
-            *mean = *mean + c * g_i;
+            *mean = *mean + c * (f_i * g_i);
         }
         for (j, (index_j, coefficients_j)) in view.terms().take(i + 1).enumerate() {
-            let g_j = basis_mean(index_j);
-            let gram = index_i.iter().zip(index_j).zip(table.iter()).fold(
-                S::one(),
-                |p, ((&a, &b), row)| {
+            let (f_j, g_j) = factors(index_j);
+            let gram = index_i
+                .iter()
+                .zip(index_j)
+                .zip(table.iter())
+                .zip(is_fixed.iter())
+                .filter(|(_, fixed)| !**fixed)
+                .fold(S::one(), |p, (((&a, &b), row), _)| {
                     let (a, b) = (usize::from(a), usize::from(b));
                     p * (at(row, a + b) + at(row, a.abs_diff(b))) * half
-                },
-            );
-            let h = gram - g_i * g_j;
+                });
+            let h = f_i * f_j * (gram - g_i * g_j);
             if h == S::zero() {
                 continue;
             }
@@ -152,5 +191,5 @@ pub fn moments_with_marginals<S: Real>(
             }
         }
     }
-    result
+    Ok(result)
 }

@@ -15,7 +15,9 @@
 //!  └─────────────────┴──────────────────────────────────────┴─────────────┘
 //! ```
 //! A refused chunk leaves the upload where it was (the ground resends from
-//! the expected offset); a refused commit discards the upload.
+//! the expected offset); so does a commit before the last byte
+//! ([`UplinkError::Incomplete`]); a commit whose image fails validation
+//! discards the upload.
 
 use serde::{Deserialize, Serialize};
 use tables::capacity::MAX_IMAGE_LEN;
@@ -249,14 +251,23 @@ impl<T: StoredTable> SlotPair<T> {
         }
     }
 
-    fn stage(&mut self, installed: Installed<T>) {
+    /// Decode `image` straight into the staging buffer (never through the
+    /// stack: a surrogate is ~70 KB). The buffer counts as empty until the
+    /// image has passed every check.
+    fn stage(&mut self, image: &[u8]) -> Result<(), UplinkError> {
         let staging = self.staging_index();
-        if let (Some(buffer), Some(filled)) =
+        let (Some(buffer), Some(filled)) =
             (self.buffers.get_mut(staging), self.filled.get_mut(staging))
-        {
-            *buffer = installed;
-            *filled = true;
-        }
+        else {
+            return Err(UplinkError::UnknownTable);
+        };
+        *filled = false;
+        let header =
+            tables::decode_into(image, &mut buffer.table).map_err(UplinkError::Rejected)?;
+        buffer.meta = header.meta;
+        buffer.image_len = u32_of(image.len());
+        *filled = true;
+        Ok(())
     }
 
     fn clear_staging(&mut self) {
@@ -458,18 +469,18 @@ impl TableStore {
                     .surrogates
                     .get_mut(slot)
                     .ok_or(UplinkError::UnknownTable)?;
-                pair.stage(decode_installed(image)?);
+                pair.stage(image)?;
             }
             TableKind::Limits => {
                 let pair = self.limits.get_mut(slot).ok_or(UplinkError::UnknownTable)?;
-                pair.stage(decode_installed(image)?);
+                pair.stage(image)?;
             }
             TableKind::SettleBoundary => {
                 let pair = self
                     .settle_boundaries
                     .get_mut(slot)
                     .ok_or(UplinkError::UnknownTable)?;
-                pair.stage(decode_installed(image)?);
+                pair.stage(image)?;
             }
         }
         Ok(header)
@@ -578,15 +589,6 @@ impl TableStore {
             }
         }
     }
-}
-
-fn decode_installed<T: TablePayload>(image: &[u8]) -> Result<Installed<T>, UplinkError> {
-    let (header, table) = tables::decode::<T>(image).map_err(UplinkError::Rejected)?;
-    Ok(Installed {
-        meta: header.meta,
-        image_len: u32_of(image.len()),
-        table,
-    })
 }
 
 fn dump_installed<T: TablePayload>(

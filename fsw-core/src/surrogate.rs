@@ -163,6 +163,10 @@ impl<'a, S: Real> SurrogateView<'a, S> {
             return Err(EvalError::OutsideBox { input: index });
         }
         let t = ((x - spec.lo) - (spec.hi - x)) / (spec.hi - spec.lo);
+        // A box whose width overflows gives NaN: refuse rather than clamp.
+        if !t.is_finite() {
+            return Err(EvalError::NonFiniteInput { input: index });
+        }
         Ok(t.max(-S::one()).min(S::one()))
     }
 

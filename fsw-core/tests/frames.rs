@@ -276,3 +276,17 @@ proptest! {
         prop_assert!(n <= MAX_FRAME_LEN);
     }
 }
+
+#[test]
+fn trailing_bytes_after_a_message_are_rejected() {
+    // A valid message followed by one extra byte, with a correct CRC.
+    let mut raw = postcard::to_allocvec(&Command::Commit).unwrap();
+    raw.push(0x07);
+    raw.extend_from_slice(&tables::crc32(&raw).to_le_bytes());
+    let mut frame = cobs::encode_vec(&raw);
+    frame.push(0);
+    assert_eq!(
+        decode_frame::<Command<'_>>(&mut frame),
+        Err(FrameError::Payload)
+    );
+}

@@ -249,7 +249,20 @@ fn conditioning_fixes_known_inputs() {
     assert!(conditional_moments(&view, &outside).is_err());
     // Marginals may also be given explicitly.
     let explicit = moments_with_marginals(&view, &[Marginal::Measure(Measure::Arcsine); 4]);
-    assert!(explicit.mean[0].is_finite());
+    assert!(explicit.unwrap().mean[0].is_finite());
+    assert!(moments_with_marginals(&view, &[Marginal::Measure(Measure::Arcsine); 3]).is_err());
+    assert!(
+        moments_with_marginals(
+            &view,
+            &[
+                Marginal::Fixed(1.5),
+                Marginal::Measure(Measure::Uniform),
+                Marginal::Measure(Measure::Uniform),
+                Marginal::Measure(Measure::Uniform)
+            ]
+        )
+        .is_err()
+    );
 }
 
 #[test]
@@ -276,4 +289,31 @@ fn f32_moments_track_f64_moments() {
                 < 1e-4 * m64.covariance[a][a] + 1e-6 * scale * scale
         );
     }
+}
+
+#[test]
+fn conditioning_keeps_f32_variance_accurate_under_large_navigated_terms() {
+    // x = 1000 T3(nav) + 1000 T5(nav) + T1(u): the navigated terms are fixed
+    // at decision time and must not pollute the variance 1/3 of T1(u).
+    let mut table = SurrogateTable::new(
+        &[
+            input(-1.0f32, 1.0, Measure::Uniform, InputRole::Navigated),
+            input(-1.0f32, 1.0, Measure::Uniform, InputRole::Uncertain),
+        ],
+        &[output("x", "m", 0.0f32)],
+        5,
+    )
+    .unwrap();
+    table.push_term(&[3, 0], &[1000.0]).unwrap();
+    table.push_term(&[5, 0], &[1000.0]).unwrap();
+    table.push_term(&[0, 1], &[1.0]).unwrap();
+    let view = SurrogateView::of_table(&table).unwrap();
+    let mut worst = 0.0f32;
+    for step in 0..=2000 {
+        let nav = -1.0 + step as f32 / 1000.0;
+        let m = conditional_moments(&view, &[Some(nav), None]).unwrap();
+        worst = worst.max((m.covariance[0][0] - 1.0 / 3.0).abs());
+    }
+    println!("worst f32 variance error {worst:e}");
+    assert!(worst < 1e-6, "{worst}");
 }

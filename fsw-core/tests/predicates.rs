@@ -325,3 +325,47 @@ fn largest_eigenvalue_matches_known_spectra() {
     assert!((largest_eigenvalue_symmetric3(b) - (2.0 + 2.0f32.sqrt())).abs() < 1e-5);
     assert_eq!(largest_eigenvalue_symmetric3([[0.0; 3]; 3]), 0.0);
 }
+
+#[test]
+fn degenerate_and_huge_covariances_never_shrink_the_footprint() {
+    // Entries ~1e14 overflow the cubic closed form unless scaled.
+    let huge = [[1e14f32, 1e14, 0.0], [1e14, 1.04e14, 0.0], [0.0, 0.0, 0.0]];
+    let lambda = largest_eigenvalue_symmetric3(huge);
+    assert!(lambda.is_finite() && lambda >= 1.04e14, "{lambda}");
+    assert!(largest_eigenvalue_symmetric3([[f32::NAN, 0.0, 0.0], [0.0; 3], [0.0; 3]]).is_nan());
+    // Near-degenerate: never below the largest diagonal entry.
+    let near = [[1.0f32, 1e-4, 0.0], [1e-4, 1.0, 1e-4], [0.0, 1e-4, 1.0]];
+    assert!(largest_eigenvalue_symmetric3(near) >= 1.0);
+}
+
+#[test]
+fn the_settle_boundary_is_never_used_outside_its_interval() {
+    // Boundary on [0°, 20°]; predicted angle 11.25° ± 10° reaches past 20°:
+    // no sample may count as settled.
+    let narrow = SettleBoundaryTable {
+        impact_angle_hi_deg: 20.0,
+        ..boundary()
+    };
+    let decision = decide_tables(&surrogate(0.0, 0.0, 10.0), &limits(), &narrow, &[0.25]);
+    assert_eq!(decision.statistics.unwrap().settle_probability, 0.0);
+    assert!(decision.reasons.contains(Reasons::SETTLE_PROBABILITY));
+    // With the interval inside, they count.
+    let decision = decide_tables(&surrogate(0.0, 0.0, 5.0), &limits(), &narrow, &[0.25]);
+    assert!(decision.statistics.unwrap().settle_probability > 0.7);
+}
+
+#[test]
+fn tables_given_directly_are_validated() {
+    let bad_limits = LimitsTable {
+        sample_count: 0,
+        min_settle_probability: 0.0,
+        ..limits()
+    };
+    let decision = decide_tables(&surrogate(0.0, 0.0, 0.0), &bad_limits, &boundary(), &[0.25]);
+    assert!(!decision.go);
+    assert_eq!(decision.reasons, Reasons::INVALID_TABLE);
+    let mut bad_surrogate = surrogate(0.0, 0.0, 0.0);
+    bad_surrogate.outputs[0].error_bound = -1.0;
+    let decision = decide_tables(&bad_surrogate, &limits(), &boundary(), &[0.25]);
+    assert_eq!(decision.reasons, Reasons::INVALID_TABLE);
+}

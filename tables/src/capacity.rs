@@ -21,6 +21,13 @@ pub const MAX_QMC_SAMPLES: u16 = 4096;
 /// Largest truncation (in σ) of a truncated-Gaussian input measure. The flight
 /// core's quadrature of the Gaussian moments is verified up to this value.
 pub const MAX_K_SIGMA: f32 = 6.0;
+/// Smallest truncation (in σ) of a truncated-Gaussian input measure. Below
+/// it the measure is practically uniform and the inverse CDF (t = z/k)
+/// would amplify rounding by 1/k.
+pub const MIN_K_SIGMA: f32 = 0.1;
+/// Smallest quasi-Monte Carlo sample count a limits table may ask for: the
+/// settle probability from fewer points is too coarse to decide on.
+pub const MIN_QMC_SAMPLES: u16 = 64;
 /// Capacity of a name string (inputs and outputs), in bytes of UTF-8.
 pub const NAME_LEN: usize = 16;
 /// Capacity of a unit string, in bytes of UTF-8.

@@ -55,6 +55,8 @@ pub enum Field {
     MinSettleProbability,
     /// Limits: an output index that is out of range or repeated.
     OutputIndex,
+    /// Limits: a sample count below the minimum.
+    SampleCount,
     /// Settle boundary: lower end of the impact-angle interval.
     ImpactAngleLower,
     /// Settle boundary: upper end of the impact-angle interval.
@@ -146,8 +148,8 @@ pub enum TableError {
         field: Field,
     },
     /// A finite value outside its allowed range (negative bound, probability
-    /// above one, `k` outside (0, `MAX_K_SIGMA`], angle interval outside
-    /// [0°, 90°]).
+    /// above one, `k` outside [`MIN_K_SIGMA`, `MAX_K_SIGMA`], a box whose
+    /// width overflows, angle interval outside [0°, 90°]).
     OutOfRange {
         /// Which value.
         field: Field,

@@ -69,7 +69,9 @@ pub struct TableMeta {
     /// Slot the table is meant for, within its kind (see the ICD's table-id
     /// assignments).
     pub table_id: u16,
-    /// Monotonic version of this table's content, set by the ground.
+    /// Version of this table's content, set by the ground. The store does
+    /// not enforce an order: going back to an older table is the ground's
+    /// decision.
     pub table_version: u32,
     /// Creation time, seconds since 1970-01-01T00:00:00 UTC.
     pub creation_time_s: u64,

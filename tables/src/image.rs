@@ -9,9 +9,17 @@ use serde::de::DeserializeOwned;
 
 /// A table payload: a postcard-serialisable structure of one kind with its
 /// own validation.
-pub trait TablePayload: Serialize + DeserializeOwned {
+pub trait TablePayload: Serialize + DeserializeOwned + Default {
     /// Header kind of this payload.
     const KIND: TableKind;
+
+    /// Parse `payload` into `place`, overwriting it (used by
+    /// [`decode_into`] so that a large table is never built on the stack).
+    /// The default parses a value and moves it in: fine for small tables.
+    fn parse_into(payload: &[u8], place: &mut Self) -> Result<(), TableError> {
+        *place = postcard::from_bytes(payload).map_err(|_| TableError::PayloadMalformed)?;
+        Ok(())
+    }
 
     /// Check the declared dimensions at the start of an encoded payload
     /// against the compile-time capacities, before the full payload is
@@ -132,13 +140,26 @@ pub fn decode_header(bytes: &[u8]) -> Result<TableHeader, TableError> {
     Ok(header)
 }
 
-/// Decode and fully validate an image of kind `T`.
-///
-/// Checks, in order: framing ([`decode_header`]), kind, declared dimensions
-/// against capacity, payload structure, every value, and that the payload is
-/// the canonical encoding of the decoded table (so that re-encoding the
-/// table reproduces the image byte for byte).
+/// Decode and fully validate an image of kind `T`, returning the table by
+/// value (on the ground; on board use [`decode_into`]).
 pub fn decode<T: TablePayload>(bytes: &[u8]) -> Result<(TableHeader, T), TableError> {
+    let mut table = T::default();
+    let header = decode_into(bytes, &mut table)?;
+    Ok((header, table))
+}
+
+/// Decode and fully validate an image of kind `T` into `place`, which is
+/// overwritten even when the image is refused (decode into a staging
+/// buffer, never into a table in use).
+///
+/// Checks: framing ([`decode_header`]), kind, declared dimensions against
+/// capacity, payload structure, every value, and that the payload is the
+/// canonical encoding of the decoded table (so that re-encoding the table
+/// reproduces the image byte for byte).
+pub fn decode_into<T: TablePayload>(
+    bytes: &[u8],
+    place: &mut T,
+) -> Result<TableHeader, TableError> {
     let header = decode_header(bytes)?;
     if header.kind != T::KIND {
         return Err(TableError::WrongKind {
@@ -150,13 +171,14 @@ pub fn decode<T: TablePayload>(bytes: &[u8]) -> Result<(TableHeader, T), TableEr
         .get(HEADER_LEN..bytes.len() - TRAILER_LEN)
         .ok_or(TableError::PayloadMalformed)?;
     T::check_declared_dimensions(payload)?;
-    let table: T = postcard::from_bytes(payload).map_err(|_| TableError::PayloadMalformed)?;
+    T::parse_into(payload, place)?;
+    let table: &T = place;
     table.validate()?;
     let mut check = Sink::new(SinkMode::Compare {
         reference: payload,
         mismatch: false,
     });
-    postcard::serialize_with_flavor(&table, SinkRef(&mut check))
+    postcard::serialize_with_flavor(table, SinkRef(&mut check))
         .map_err(|_| TableError::SerializeFailed)?;
     let reproduced = check.position == payload.len()
         && matches!(
@@ -169,5 +191,5 @@ pub fn decode<T: TablePayload>(bytes: &[u8]) -> Result<(TableHeader, T), TableEr
     if !reproduced {
         return Err(TableError::NonCanonicalPayload);
     }
-    Ok((header, table))
+    Ok(header)
 }

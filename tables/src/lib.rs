@@ -21,6 +21,7 @@ mod error;
 mod header;
 mod image;
 mod limits;
+mod reader;
 mod settle;
 mod sink;
 mod surrogate;
@@ -38,7 +39,9 @@ pub use crate::error::{Dimension, Field, TableError};
 pub use crate::header::{
     FORMAT_VERSION, HEADER_LEN, MAGIC, TRAILER_LEN, TableHeader, TableKind, TableMeta,
 };
-pub use crate::image::{TablePayload, decode, decode_header, encode, encode_window, encoded_len};
+pub use crate::image::{
+    TablePayload, decode, decode_header, decode_into, encode, encode_window, encoded_len,
+};
 pub use crate::limits::LimitsTable;
 pub use crate::settle::{SettleBoundaryTable, SurfaceModel};
 pub use crate::surrogate::{

@@ -1,7 +1,7 @@
 //! The limits table: the go/no-go thresholds of one decision point and how
 //! they map onto the surrogate's outputs.
 
-use crate::capacity::{MAX_OUTPUTS, MAX_QMC_SAMPLES};
+use crate::capacity::{MAX_OUTPUTS, MAX_QMC_SAMPLES, MIN_QMC_SAMPLES};
 use crate::error::{Dimension, Field, TableError};
 use crate::header::TableKind;
 use crate::image::TablePayload;
@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// Go/no-go thresholds for one decision point. Positions are in metres in
 /// the frame of the surrogate's landing-position outputs (Dimorphos body
 /// frame), speeds in m/s, angles in degrees.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct LimitsTable {
     /// Table id of the surrogate these limits apply to.
@@ -37,7 +37,7 @@ pub struct LimitsTable {
     /// Required probability of settling, in [0, 1].
     pub min_settle_probability: f32,
     /// Quasi-Monte Carlo samples used for the settle probability
-    /// (1 ..= [`MAX_QMC_SAMPLES`]).
+    /// ([`MIN_QMC_SAMPLES`] ..= [`MAX_QMC_SAMPLES`]).
     pub sample_count: u16,
 }
 
@@ -113,6 +113,11 @@ impl TablePayload for LimitsTable {
         if self.sample_count == 0 {
             return Err(TableError::DimensionZero {
                 dimension: Dimension::Samples,
+            });
+        }
+        if self.sample_count < MIN_QMC_SAMPLES {
+            return Err(TableError::OutOfRange {
+                field: Field::SampleCount,
             });
         }
         if self.sample_count > MAX_QMC_SAMPLES {

@@ -3,12 +3,13 @@
 //! measure of each input and a validated error bound per output.
 
 use crate::capacity::{
-    COEFFICIENT_LEN, MAX_DEGREE, MAX_INPUTS, MAX_K_SIGMA, MAX_OUTPUTS, MAX_TERMS, MULTI_INDEX_LEN,
-    NAME_LEN, UNIT_LEN,
+    COEFFICIENT_LEN, MAX_DEGREE, MAX_INPUTS, MAX_K_SIGMA, MAX_OUTPUTS, MAX_TERMS, MIN_K_SIGMA,
+    MULTI_INDEX_LEN, NAME_LEN, UNIT_LEN,
 };
 use crate::error::{Dimension, Field, TableError};
 use crate::header::TableKind;
 use crate::image::TablePayload;
+use crate::reader::Reader;
 use heapless::Vec;
 use serde::{Deserialize, Serialize};
 
@@ -29,7 +30,7 @@ pub enum Measure {
     /// Gaussian centred on the box, σ = half-width / `k_sigma`, truncated at
     /// ±`k_sigma` σ (the box edges).
     TruncatedGaussian {
-        /// Truncation in standard deviations, in (0, [`MAX_K_SIGMA`]].
+        /// Truncation in standard deviations, in [[`MIN_K_SIGMA`], [`MAX_K_SIGMA`]].
         k_sigma: f32,
     },
 }
@@ -106,7 +107,7 @@ impl<S: Copy> OutputSpec<S> {
 /// Multi-indices and coefficients are stored flat, term-major: term `t`'s
 /// degree in input `k` is `multi_indices[t * n_inputs + k]`, its coefficient
 /// for output `o` is `coefficients[t * n_outputs + o]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SurrogateTable<S> {
     /// Number of inputs d (1 ..= [`MAX_INPUTS`]).
     pub n_inputs: u8,
@@ -140,17 +141,25 @@ struct DeclaredDimensions {
 pub trait TableScalar: Copy + PartialOrd + Default {
     /// Whether the value is neither NaN nor infinite.
     fn finite(self) -> bool;
+    /// Whether `self − other` is finite (no overflow).
+    fn difference_finite(self, other: Self) -> bool;
 }
 
 impl TableScalar for f32 {
     fn finite(self) -> bool {
         self.is_finite()
     }
+    fn difference_finite(self, other: Self) -> bool {
+        (self - other).is_finite()
+    }
 }
 
 impl TableScalar for f64 {
     fn finite(self) -> bool {
         self.is_finite()
+    }
+    fn difference_finite(self, other: Self) -> bool {
+        (self - other).is_finite()
     }
 }
 
@@ -251,13 +260,15 @@ impl<S: TableScalar> SurrogateTable<S> {
     /// Multi-index of term `term`, if it exists.
     pub fn multi_index(&self, term: usize) -> Option<&[u8]> {
         let d = usize::from(self.n_inputs);
-        self.multi_indices.get(term * d..(term + 1) * d)
+        let start = term.checked_mul(d)?;
+        self.multi_indices.get(start..start.checked_add(d)?)
     }
 
     /// Coefficients (one per output) of term `term`, if it exists.
     pub fn term_coefficients(&self, term: usize) -> Option<&[S]> {
         let m = usize::from(self.n_outputs);
-        self.coefficients.get(term * m..(term + 1) * m)
+        let start = term.checked_mul(m)?;
+        self.coefficients.get(start..start.checked_add(m)?)
     }
 
     /// Check every value; see [`TablePayload::validate`].
@@ -290,13 +301,19 @@ impl<S: TableScalar> SurrogateTable<S> {
             if input.lo >= input.hi {
                 return Err(TableError::EmptyBox { input: index });
             }
+            // The width itself must be finite (hi − lo can overflow).
+            if !input.hi.difference_finite(input.lo) {
+                return Err(TableError::OutOfRange {
+                    field: Field::InputUpper(index),
+                });
+            }
             if let Measure::TruncatedGaussian { k_sigma } = input.measure {
                 if !k_sigma.is_finite() {
                     return Err(TableError::NonFinite {
                         field: Field::InputKSigma(index),
                     });
                 }
-                if k_sigma <= 0.0 || k_sigma > MAX_K_SIGMA {
+                if !(MIN_K_SIGMA..=MAX_K_SIGMA).contains(&k_sigma) {
                     return Err(TableError::OutOfRange {
                         field: Field::InputKSigma(index),
                     });
@@ -364,5 +381,71 @@ impl TablePayload for SurrogateTable<f32> {
 
     fn validate(&self) -> Result<(), TableError> {
         self.check()
+    }
+
+    /// Parses straight into the existing vectors of `place`, so that
+    /// decoding a 70 KB table on board needs a few hundred bytes of stack.
+    fn parse_into(payload: &[u8], place: &mut Self) -> Result<(), TableError> {
+        let mut reader = Reader::new(payload);
+        place.n_inputs = reader.u8()?;
+        place.n_outputs = reader.u8()?;
+        place.n_terms = reader.u16()?;
+        place.max_degree = reader.u8()?;
+        place.inputs.clear();
+        for _ in 0..reader.length()? {
+            let spec = InputSpec {
+                name: reader.string()?,
+                unit: reader.string()?,
+                lo: reader.f32()?,
+                hi: reader.f32()?,
+                measure: match reader.length()? {
+                    0 => Measure::Uniform,
+                    1 => Measure::Arcsine,
+                    2 => Measure::TruncatedGaussian {
+                        k_sigma: reader.f32()?,
+                    },
+                    _ => return Err(TableError::PayloadMalformed),
+                },
+                role: match reader.length()? {
+                    0 => InputRole::Navigated,
+                    1 => InputRole::Uncertain,
+                    _ => return Err(TableError::PayloadMalformed),
+                },
+            };
+            place
+                .inputs
+                .push(spec)
+                .map_err(|_| TableError::PayloadMalformed)?;
+        }
+        place.outputs.clear();
+        for _ in 0..reader.length()? {
+            let spec = OutputSpec {
+                name: reader.string()?,
+                unit: reader.string()?,
+                error_bound: reader.f32()?,
+            };
+            place
+                .outputs
+                .push(spec)
+                .map_err(|_| TableError::PayloadMalformed)?;
+        }
+        let count = reader.length()?;
+        place.multi_indices.clear();
+        place
+            .multi_indices
+            .extend_from_slice(reader.bytes(count)?)
+            .map_err(|_| TableError::PayloadMalformed)?;
+        let count = reader.length()?;
+        if count > COEFFICIENT_LEN {
+            return Err(TableError::PayloadMalformed);
+        }
+        place.coefficients.clear();
+        for _ in 0..count {
+            place
+                .coefficients
+                .push(reader.f32()?)
+                .map_err(|_| TableError::PayloadMalformed)?;
+        }
+        Ok(())
     }
 }

@@ -606,7 +606,7 @@ proptest! {
         target in proptest::array::uniform3(-1.0e4f32..1.0e4),
         bounds in proptest::array::uniform4(1.0e-3f32..1.0e3),
         probability in 0.0f32..=1.0,
-        samples in 1u16..=4096,
+        samples in 64u16..=4096,
     ) {
         let table = LimitsTable {
             target_site_m: target,
