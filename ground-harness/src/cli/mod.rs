@@ -6,7 +6,10 @@
 //! (default `out/<command>`). Numbers in files and on screen are SI.
 
 mod args;
+mod bench;
 mod figures;
+mod monte_carlo;
+mod nci;
 mod output;
 mod propagate;
 mod rocks;
@@ -34,9 +37,23 @@ pub enum Command {
     Scenario(scenario::ScenarioCommand),
     /// Propagate one trajectory (CSV, event log, PNG projections).
     Propagate(propagate::PropagateArgs),
+    /// Monte Carlo campaign around a landing condition or initial state:
+    /// uncertain restitution, Stokes coefficients, start errors and rocks;
+    /// outcome fractions, landing statistics, final-position scatter plots
+    /// (incremental, resumable, bit-identical on any thread count).
+    MonteCarlo(monte_carlo::MonteCarloArgs),
     /// Rocks: fit the Beta distribution of the perturbed-normal tilt.
     #[command(subcommand)]
     Rocks(rocks::RocksCommand),
+    /// Benchmark the dynamics: RHS evaluations/s per gravity model,
+    /// landing trajectories/s on 1 and 2 threads, work–precision table
+    /// (run with `cargo run --release -p ground-harness --bin ground -- bench`).
+    Bench(bench::BenchArgs),
+    /// NCI studies: accuracy along a landing trajectory and convergence
+    /// against the number of runs, sparse grid vs Latin-hypercube least
+    /// squares vs Monte Carlo.
+    #[command(subcommand)]
+    Nci(nci::NciCommand),
 }
 
 /// Parse the command line and run; errors go to stderr with exit code 1,
@@ -57,7 +74,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Scenario(command) => scenario::run(command),
         Command::Propagate(args) => propagate::run(args),
+        Command::MonteCarlo(args) => monte_carlo::run(args),
         Command::Rocks(command) => rocks::run(command),
+        Command::Bench(args) => bench::run(args),
+        Command::Nci(command) => nci::run(command),
     }
 }
 

@@ -22,6 +22,7 @@ mod interpolation;
 mod least_squares;
 pub mod sampling;
 pub mod sparse_grid;
+pub mod studies;
 mod surrogate;
 
 pub use interpolation::{Dct1, interpolate};

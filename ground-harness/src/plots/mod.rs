@@ -16,6 +16,8 @@
 //! - [`scatter_projections`]: points and tracks in three panels (x–y, x–z,
 //!   y–z) with the bodies drawn as projected ellipse outlines, at equal scale
 //!   on both axes of each panel (trajectories, Monte Carlo final positions);
+//!   [`scatter_projections_series`] draws several labelled point series in
+//!   their own colours (final positions by outcome);
 //! - [`line_plot`]: curves with optional logarithmic axes and vertical
 //!   markers (γ̃ against time, convergence studies).
 //!
@@ -38,7 +40,9 @@ use std::path::{Path, PathBuf};
 
 pub use histogram::{Curve, Histogram, histogram_with_curve};
 pub use line::{LineOptions, VerticalMarker, line_plot};
-pub use projections::{EllipseOutline, scatter_projections};
+pub use projections::{
+    EllipseOutline, PointSeries, scatter_projections, scatter_projections_series,
+};
 
 /// Default figure width in pixels.
 pub const DEFAULT_WIDTH_PX: u32 = 1200;

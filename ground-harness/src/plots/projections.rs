@@ -80,12 +80,77 @@ pub fn scatter_projections(
     tracks_m: &[Vec<[f64; 3]>],
     bodies: &[EllipseOutline],
 ) -> Result<(), PlotError> {
-    validate(points_m, tracks_m, bodies)?;
+    let series = [Dots {
+        label: None,
+        points_m,
+        colour: series_colour(0),
+    }];
+    draw_projections(figure, &series, tracks_m, bodies)
+}
+
+/// A labelled set of points of one colour for [`scatter_projections_series`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointSeries {
+    /// Legend entry (e.g. `"settled (183)"`).
+    pub label: String,
+    /// Points, m, in the plot frame.
+    pub points_m: Vec<[f64; 3]>,
+    /// Index into the Tableau 10 palette (0 blue, 1 orange, 2 green, 3 red,
+    /// 4 purple, 5 brown, 6 pink, 7 grey, 8 olive, 9 cyan; cycling).
+    pub colour_index: usize,
+}
+
+/// As [`scatter_projections`], with several point series, each in its own
+/// colour and with a legend entry (in the first panel, with the bodies).
+/// Series are drawn in the given order, later ones on top; an empty series
+/// still gets its legend entry.
+pub fn scatter_projections_series(
+    figure: &Figure,
+    series: &[PointSeries],
+    tracks_m: &[Vec<[f64; 3]>],
+    bodies: &[EllipseOutline],
+) -> Result<(), PlotError> {
+    let dots: Vec<Dots<'_>> = series
+        .iter()
+        .map(|s| Dots {
+            label: Some(&s.label),
+            points_m: &s.points_m,
+            colour: series_colour(s.colour_index),
+        })
+        .collect();
+    draw_projections(figure, &dots, tracks_m, bodies)
+}
+
+/// One colour of dots, labelled or not.
+struct Dots<'a> {
+    label: Option<&'a str>,
+    points_m: &'a [[f64; 3]],
+    colour: RGBColor,
+}
+
+fn draw_projections(
+    figure: &Figure,
+    series: &[Dots<'_>],
+    tracks_m: &[Vec<[f64; 3]>],
+    bodies: &[EllipseOutline],
+) -> Result<(), PlotError> {
+    let points_m: Vec<[f64; 3]> = series
+        .iter()
+        .flat_map(|s| s.points_m.iter().copied())
+        .collect();
+    validate(&points_m, tracks_m, bodies)?;
     render(figure, |root| {
         let body_area = root.titled(&figure.title, ("sans-serif", TITLE_FONT_PX))?;
         let panels = body_area.split_evenly((1, 3));
         for (panel_index, (panel, &(i, j))) in panels.iter().zip(PANELS.iter()).enumerate() {
-            draw_panel(panel, i, j, panel_index == 0, points_m, tracks_m, bodies)?;
+            draw_panel(
+                panel,
+                (i, j),
+                panel_index == 0,
+                (&points_m, series),
+                tracks_m,
+                bodies,
+            )?;
         }
         Ok(())
     })
@@ -164,10 +229,9 @@ pub(super) fn equal_scale(
 
 fn draw_panel(
     panel: &Area<'_>,
-    i: usize,
-    j: usize,
+    (i, j): (usize, usize),
     with_legend: bool,
-    points_m: &[[f64; 3]],
+    (points_m, series): (&[[f64; 3]], &[Dots<'_>]),
     tracks_m: &[Vec<[f64; 3]>],
     bodies: &[EllipseOutline],
 ) -> Result<(), PlotError> {
@@ -209,12 +273,21 @@ fn draw_panel(
             colour.stroke_width(1),
         ))?;
     }
-    let point_colour = series_colour(0);
-    chart.draw_series(
-        points_m
-            .iter()
-            .map(|p| Circle::new((pick(p, i), pick(p, j)), 2, point_colour.filled())),
-    )?;
+    let mut labelled = false;
+    for dots in series {
+        let colour = dots.colour;
+        let drawn = chart.draw_series(
+            dots.points_m
+                .iter()
+                .map(|p| Circle::new((pick(p, i), pick(p, j)), 2, colour.filled())),
+        )?;
+        if let (true, Some(label)) = (with_legend, dots.label) {
+            labelled = true;
+            drawn
+                .label(label)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+        }
+    }
     for (index, body) in bodies.iter().enumerate() {
         let colour = if index == 0 { BLACK } else { series_colour(3) };
         let series = chart.draw_series(LineSeries::new(
@@ -227,7 +300,7 @@ fn draw_panel(
             });
         }
     }
-    if with_legend && !bodies.is_empty() {
+    if with_legend && (labelled || !bodies.is_empty()) {
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperLeft)
@@ -237,4 +310,69 @@ fn draw_panel(
             .draw()?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod series_tests {
+    use super::*;
+
+    /// Pixels of exactly `colour` in the PNG at `path`.
+    fn count_colour(path: &std::path::Path, colour: RGBColor) -> usize {
+        let file = std::fs::File::open(path).expect("PNG written");
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .expect("valid PNG");
+        let mut rgb = vec![0; reader.output_buffer_size().expect("buffer size")];
+        let info = reader.next_frame(&mut rgb).expect("valid PNG data");
+        rgb.truncate(info.buffer_size());
+        rgb.chunks(3)
+            .filter(|px| px == &[colour.0, colour.1, colour.2])
+            .count()
+    }
+
+    #[test]
+    fn each_series_is_drawn_in_its_own_colour() {
+        let path = std::env::temp_dir()
+            .join("ground-harness-plots-tests")
+            .join(format!("series-{}.png", std::process::id()));
+        let ring = |radius: f64| -> Vec<[f64; 3]> {
+            (0..40)
+                .map(|k| {
+                    let t = f64::from(k) * 0.157;
+                    [radius * t.cos(), radius * t.sin(), 0.1 * radius * t.sin()]
+                })
+                .collect()
+        };
+        let series = [
+            PointSeries {
+                label: "inner".into(),
+                points_m: ring(50.0),
+                colour_index: 2,
+            },
+            PointSeries {
+                label: "outer".into(),
+                points_m: ring(200.0),
+                colour_index: 1,
+            },
+            PointSeries {
+                label: "empty".into(),
+                points_m: Vec::new(),
+                colour_index: 4,
+            },
+        ];
+        let figure = Figure::new(&path, "Series").with_size(900, 360);
+        scatter_projections_series(&figure, &series, &[], &[]).expect("plot");
+        let (green, orange, blue) = (series_colour(2), series_colour(1), series_colour(0));
+        assert!(count_colour(&path, green) > 100);
+        assert!(count_colour(&path, orange) > 100);
+        // The single-colour default is not used for labelled series.
+        assert_eq!(count_colour(&path, blue), 0);
+        // No series, no tracks, no bodies: nothing to draw.
+        let empty = [PointSeries {
+            label: "none".into(),
+            points_m: Vec::new(),
+            colour_index: 0,
+        }];
+        assert!(scatter_projections_series(&figure, &empty, &[], &[]).is_err());
+    }
 }

@@ -1,0 +1,418 @@
+//! The results of a benchmark run, as Markdown (screen and `bench.md`) and
+//! JSON (`bench.json`, every number at full precision).
+
+use super::machine::MachineInfo;
+use super::rhs::RhsReport;
+use super::trajectories::TrajectoryReport;
+use super::work_precision::WorkPrecisionReport;
+use serde::Serialize;
+use std::fmt::Write;
+
+/// The command that gives representative numbers.
+pub const RELEASE_COMMAND: &str = "cargo run --release -p ground-harness --bin ground -- bench";
+
+/// Below this 2-thread speed-up the report remarks on it.
+const DEPRESSED_SPEED_UP: f64 = 1.7;
+
+/// Everything one run measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// Machine and build.
+    pub machine: MachineInfo,
+    /// Scenario label.
+    pub scenario: String,
+    /// Whether the quick plan was used.
+    pub quick: bool,
+    /// Right-hand-side throughput.
+    pub rhs: RhsReport,
+    /// Landing-trajectory throughput.
+    pub trajectories: TrajectoryReport,
+    /// Work–precision sweeps.
+    pub work_precision: WorkPrecisionReport,
+    /// Wall time of the whole run (s).
+    pub total_wall_time_s: f64,
+}
+
+/// The warning printed and written when the benchmark runs in a debug build.
+#[must_use]
+pub fn debug_build_warning() -> String {
+    format!(
+        "WARNING: this is a DEBUG build (debug assertions on, little optimisation). \
+         The timings below are NOT representative. Run `{RELEASE_COMMAND}`."
+    )
+}
+
+/// A rate with an SI prefix: `12.3 M`.
+fn si(value: f64) -> String {
+    let (scaled, prefix) = if value >= 1e9 {
+        (value * 1e-9, " G")
+    } else if value >= 1e6 {
+        (value * 1e-6, " M")
+    } else if value >= 1e3 {
+        (value * 1e-3, " k")
+    } else {
+        (value, " ")
+    };
+    format!("{scaled:.3}{prefix}").trim_end().to_string()
+}
+
+fn optional(value: Option<f64>) -> String {
+    value.map_or_else(|| "—".to_string(), |v| format!("{v:.2e}"))
+}
+
+impl BenchReport {
+    /// The report as pretty-printed JSON.
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self)
+    }
+
+    /// The report as Markdown: conditions, then the three sections.
+    #[must_use]
+    pub fn to_markdown(&self) -> String {
+        let mut text = String::new();
+        self.write_conditions(&mut text);
+        self.write_rhs(&mut text);
+        self.write_trajectories(&mut text);
+        self.write_work_precision(&mut text);
+        text
+    }
+
+    fn write_conditions(&self, text: &mut String) {
+        let m = &self.machine;
+        let _ = writeln!(text, "# ground bench\n");
+        if !m.release_build {
+            let _ = writeln!(text, "> **{}**\n", debug_build_warning());
+        }
+        let _ = writeln!(text, "- scenario: {}", self.scenario);
+        let _ = writeln!(
+            text,
+            "- plan: {}; total wall time {:.1} s",
+            if self.quick {
+                "quick (--quick: sizes for a smoke test, numbers are noisy)"
+            } else {
+                "full"
+            },
+            self.total_wall_time_s
+        );
+        let _ = writeln!(
+            text,
+            "- build: {}",
+            if m.release_build {
+                "release (no debug assertions)"
+            } else {
+                "**DEBUG** (debug assertions on)"
+            }
+        );
+        let _ = writeln!(
+            text,
+            "- machine: {} hardware thread(s) available (std::thread::available_parallelism), {}, {}/{}",
+            m.available_parallelism,
+            m.cpu_model.as_deref().unwrap_or("CPU model unknown"),
+            m.os,
+            m.arch
+        );
+        let load = |load: Option<[f64; 3]>| {
+            load.map_or_else(
+                || "unknown".to_string(),
+                |[one, five, fifteen]| format!("{one:.2} / {five:.2} / {fifteen:.2}"),
+            )
+        };
+        let _ = writeln!(
+            text,
+            "- load average (1/5/15 min): {} at start, {} at end{}",
+            load(m.load_average_at_start),
+            load(m.load_average_at_end),
+            if m.looks_shared() {
+                " — above the core count: other processes were probably running"
+            } else {
+                ""
+            }
+        );
+        if let Some(cpu) = m.cpu_use {
+            let _ = writeln!(
+                text,
+                "- CPU use over the run (/proc/stat): {:.2} of {} CPUs busy on average; this process {:.2} cores, other processes {:.2} cores",
+                cpu.machine_busy_cores, cpu.cpus, cpu.process_cores, cpu.other_cores
+            );
+        }
+        let _ = writeln!(text);
+    }
+
+    fn write_rhs(&self, text: &mut String) {
+        let r = &self.rhs;
+        let _ = writeln!(text, "## 1. Right-hand side\n");
+        let _ = writeln!(
+            text,
+            "Full CR3BP state derivative (`Cr3bp` through `OdeSystem<6>`, Didymos spinning at {:.4} n relative to the synodic frame), swept over {} fixed states ({} near Dimorphos, the rest 0.6–3 km from the barycentre; seed {}); warm-up {:.3} s, at least {:.3} s timed per row in {} samples; evaluations/s and ns/evaluation are means over the row, the best sample is the least disturbed by other processes.\n",
+            r.didymos_spin_rate,
+            r.points,
+            r.points_near_dimorphos,
+            r.seed,
+            r.warm_up_s,
+            r.measure_s,
+            super::timing::SAMPLES_PER_MEASUREMENT
+        );
+        let _ = writeln!(
+            text,
+            "| configuration | Didymos | Dimorphos | evaluations/s | best sample (evaluations/s) | ns/evaluation | × point masses |\n|---|---|---|---:|---:|---:|---:|"
+        );
+        for row in &r.state_derivative {
+            let _ = writeln!(
+                text,
+                "| {} | {} | {} | {} | {} | {:.1} | {:.2} |",
+                row.label,
+                row.didymos_model,
+                row.dimorphos_model,
+                si(row.evaluations_per_s),
+                si(row.best_sample_evaluations_per_s),
+                row.ns_per_evaluation,
+                row.cost_relative_to_point_masses
+            );
+        }
+        let _ = writeln!(
+            text,
+            "\nBare `GravityModel::acceleration` of each body's model, at the same points in the body's frame:\n"
+        );
+        let _ = writeln!(
+            text,
+            "| body | model | evaluations/s | best sample (evaluations/s) | ns/evaluation | × point mass |\n|---|---|---:|---:|---:|---:|"
+        );
+        for row in &r.acceleration {
+            let _ = writeln!(
+                text,
+                "| {} | {} | {} | {} | {:.1} | {:.2} |",
+                row.body,
+                row.model,
+                si(row.evaluations_per_s),
+                si(row.best_sample_evaluations_per_s),
+                row.ns_per_evaluation,
+                row.cost_relative_to_point_mass
+            );
+        }
+        let _ = writeln!(text);
+    }
+
+    fn write_trajectories(&self, text: &mut String) {
+        let t = &self.trajectories;
+        let _ = writeln!(text, "## 2. Landing trajectories\n");
+        let _ = writeln!(
+            text,
+            "{} landings at the DART crater (latitude 0°, longitude 90°), speed {}–{} cm/s, impact angle {}–{}°, azimuth 0–360°, restitution {}–{}, nominal rocks Beta({}, {}); seed {}; each propagated {} h with bounces at rtol {:.0e}, atol {:.0e}. One untimed pass per pool, then timed passes, the pools interleaved, for at least {:.3} s each.\n",
+            t.count,
+            t.speed_range_cm_s[0],
+            t.speed_range_cm_s[1],
+            t.impact_angle_range_deg[0],
+            t.impact_angle_range_deg[1],
+            t.restitution_range[0],
+            t.restitution_range[1],
+            t.rock_beta_alpha_beta[0],
+            t.rock_beta_alpha_beta[1],
+            t.seed,
+            t.span_h,
+            t.tolerance_rtol_atol[0],
+            t.tolerance_rtol_atol[1],
+            t.measure_s,
+        );
+        let _ = writeln!(
+            text,
+            "| threads | trajectories timed | wall time (s) | trajectories/s | ms/trajectory | speed-up | best pass (trajectories/s) | best-pass speed-up | control speed-up | control best-pass speed-up |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        );
+        for pool in &t.pools {
+            let _ = writeln!(
+                text,
+                "| {} | {} | {:.3} | {:.1} | {:.3} | {:.2} | {:.1} | {:.2} | {:.2} | {:.2} |",
+                pool.threads,
+                pool.timing.operations,
+                pool.timing.seconds,
+                pool.trajectories_per_s,
+                pool.ms_per_trajectory,
+                pool.speed_up,
+                pool.best_pass_trajectories_per_s,
+                pool.best_pass_speed_up,
+                pool.control_speed_up,
+                pool.control_best_pass_speed_up
+            );
+        }
+        let _ = writeln!(
+            text,
+            "\nSpeed-ups are relative to the first pool. The control is a CPU-bound kernel ({} independent chains of dependent square roots) timed on the same pools, interleaved with the trajectories: its speed-up is what the cores delivered during the run. Best-pass figures use the fastest single pass, the least disturbed by other processes.",
+            super::trajectories::CONTROL_CHAINS
+        );
+        let _ = writeln!(
+            text,
+            "\nPer trajectory (mean): {:.1} accepted steps, {:.1} rejected, {:.0} RHS evaluations, {:.0} event-function evaluations, {:.2} impacts on Dimorphos (first touchdown included).",
+            t.mean_accepted_steps,
+            t.mean_rejected_steps,
+            t.mean_rhs_evaluations,
+            t.mean_event_evaluations,
+            t.mean_bounces
+        );
+        let outcomes: Vec<String> = t
+            .outcomes
+            .iter()
+            .map(|o| format!("{} {}", o.outcome, o.count))
+            .collect();
+        let _ = writeln!(text, "Outcomes: {}.", outcomes.join(", "));
+        let threads: Vec<String> = t.pools.iter().map(|p| p.threads.to_string()).collect();
+        if t.identical_across_threads {
+            let _ = writeln!(
+                text,
+                "Determinism: every trajectory is bit-identical on {} thread(s) (every pass compared with the first).",
+                threads.join(" and ")
+            );
+        } else {
+            let _ = writeln!(
+                text,
+                "**Determinism: {} of {} trajectories DIFFER between {} thread(s).**",
+                t.mismatched_trajectories,
+                t.count,
+                threads.join(" and ")
+            );
+        }
+        let two = t.pools.iter().find(|p| p.threads == 2);
+        if let Some(pool) = two
+            && pool.speed_up < DEPRESSED_SPEED_UP
+        {
+            let reason = if self.machine.available_parallelism < 2 {
+                "this machine offers fewer than 2 hardware threads.".to_string()
+            } else if pool.control_speed_up < DEPRESSED_SPEED_UP {
+                format!(
+                    "the CPU-bound control reached only {:.2} on the same pool, so the machine did not deliver 2 cores to this process (other processes sharing them, or virtual CPUs not running in parallel){}, and the number says little about the propagation's scaling.",
+                    pool.control_speed_up,
+                    if self.machine.looks_shared() {
+                        " (the load average agrees)"
+                    } else {
+                        ""
+                    }
+                )
+            } else {
+                format!(
+                    "the CPU-bound control reached {:.2}, so the loss is in the propagation itself (load balance of a few long trajectories, allocation, memory).",
+                    pool.control_speed_up
+                )
+            };
+            let _ = writeln!(
+                text,
+                "**Note:** the 2-thread speed-up {:.2} is below {DEPRESSED_SPEED_UP}: {reason}",
+                pool.speed_up
+            );
+        }
+        let _ = writeln!(text);
+    }
+
+    fn write_work_precision(&self, text: &mut String) {
+        let w = &self.work_precision;
+        let a = &w.approach;
+        let _ = writeln!(text, "## 3. Work–precision\n");
+        let _ = writeln!(
+            text,
+            "Ballistic approach arc, no contact: deployment at ({:.1}, {:.1}, {:.1}) m from the barycentre ({:.1} m), velocity ({:.3}, {:.3}, {:.3}) cm/s (synodic), to the first touchdown on Dimorphos after {:.3} h (reference touchdown at latitude {:.2}°, longitude {:.2}°, {:.3} cm/s). The deployment state comes from a backward run from a touchdown at the crater at {:.2} cm/s, impact angle {:.1}°, azimuth {:.1}°. atol = rtol × {:.0e}; reference rtol {:.0e}. Errors are of the located touchdown (time, and the state there) against the reference.\n",
+            a.deployment_position_m[0],
+            a.deployment_position_m[1],
+            a.deployment_position_m[2],
+            a.deployment_distance_m,
+            a.deployment_velocity_cm_s[0],
+            a.deployment_velocity_cm_s[1],
+            a.deployment_velocity_cm_s[2],
+            a.flight_time_h,
+            a.reference_touchdown_latitude_deg,
+            a.reference_touchdown_longitude_deg,
+            a.reference_touchdown_speed_cm_s,
+            a.touchdown_speed_cm_s,
+            a.touchdown_impact_angle_deg,
+            a.touchdown_azimuth_deg,
+            w.atol_over_rtol,
+            w.reference_rtol
+        );
+        let _ = writeln!(
+            text,
+            "| rtol | atol | accepted | rejected | RHS evaluations | ms/run | touchdown Δt (s) | Δr (m) | Δv (mm/s) |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        );
+        for row in w.approach_rows.iter().chain([&w.approach_reference]) {
+            let reference = std::ptr::eq(row, &w.approach_reference);
+            let _ = writeln!(
+                text,
+                "| {:.0e}{} | {:.0e} | {} | {} | {} | {:.3} | {} | {} | {} |",
+                row.rtol,
+                if reference { " (reference)" } else { "" },
+                row.atol,
+                row.accepted_steps,
+                row.rejected_steps,
+                row.rhs_evaluations,
+                row.ms_per_run,
+                if reference {
+                    "—".to_string()
+                } else {
+                    optional(row.touchdown_time_error_s)
+                },
+                if reference {
+                    "—".to_string()
+                } else {
+                    optional(row.position_error_m)
+                },
+                if reference {
+                    "—".to_string()
+                } else {
+                    optional(row.velocity_error_mm_s)
+                },
+            );
+        }
+        let Some(reference) = &w.bouncing_reference else {
+            let _ = writeln!(text, "\n(The sweep with bounces was not run.)");
+            return;
+        };
+        let _ = writeln!(
+            text,
+            "\nFull landing with bounces: touchdown at the crater at {:.2} cm/s, impact angle {:.1}°, restitution {}, nominal rocks, {} h. Reference (rtol {:.0e}): {} after {} impact(s) at {:.3} h. Touchdown times compared over the impacts after the landing present in both runs.\n",
+            w.bouncing_speed_cm_s,
+            w.bouncing_impact_angle_deg,
+            w.bouncing_restitution,
+            w.bouncing_span_h,
+            reference.rtol,
+            reference.outcome,
+            reference.bounces,
+            reference.outcome_time_h
+        );
+        let _ = writeln!(
+            text,
+            "| rtol | accepted | rejected | RHS evaluations | ms/run | outcome | impacts | same as reference | common touchdowns | 2nd touchdown Δt (s) | max touchdown Δt (s) | final Δr (m) |\n|---:|---:|---:|---:|---:|---|---:|---|---:|---:|---:|---:|"
+        );
+        for row in w.bouncing_rows.iter().chain([reference]) {
+            let is_reference = std::ptr::eq(row, reference);
+            let _ = writeln!(
+                text,
+                "| {:.0e}{} | {} | {} | {} | {:.3} | {} | {} | {} | {} | {} | {} | {} |",
+                row.rtol,
+                if is_reference { " (reference)" } else { "" },
+                row.accepted_steps,
+                row.rejected_steps,
+                row.rhs_evaluations,
+                row.ms_per_run,
+                row.outcome,
+                row.bounces,
+                if row.matches_reference {
+                    "yes"
+                } else {
+                    "**no**"
+                },
+                row.common_touchdowns,
+                if is_reference {
+                    "—".to_string()
+                } else {
+                    optional(row.second_touchdown_time_error_s)
+                },
+                if is_reference {
+                    "—".to_string()
+                } else {
+                    optional(row.max_touchdown_time_error_s)
+                },
+                if is_reference {
+                    "—".to_string()
+                } else {
+                    format!("{:.2e}", row.final_position_difference_m)
+                },
+            );
+        }
+        let _ = writeln!(text);
+    }
+}

@@ -1,0 +1,686 @@
+//! `ground monte-carlo`: N propagations around a landing condition or an
+//! initial state with uncertain restitution, Stokes coefficients, start
+//! errors and rocks; per-sample results written as they finish
+//! (`samples.csv`, resumable), outcome fractions and landing statistics
+//! (`summary.json`, `summary.md`) and the final-position scatter an analyst
+//! would show (`final_positions_system.png`, `final_positions_dimorphos.png`,
+//! `settling_time.png`).
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use super::args::{ContactArgs, LandingArgs, RocksArg, parse_state};
+use super::figures::body_outlines;
+use super::output::plot_error;
+use super::scenario::ScenarioArgs;
+use super::{CliError, OutputDir};
+use crate::contact::OutcomeKind;
+use crate::monte_carlo::{
+    Campaign, CampaignProgress, CampaignRun, CampaignSpec, CampaignStatistics, DEFAULT_SAMPLES,
+    MAX_IMPACT_ANGLE_SIGMA_DEG, MonteCarloError, RestitutionSpec, SAMPLES_FILE, SPEC_FILE,
+    SampleResult, StartSpec, StokesFactors, Summary, WriteMode,
+};
+use crate::plots::{
+    Figure, Histogram, PointSeries, histogram_with_curve, scatter_projections_series,
+};
+use crate::propagation::Propagator;
+
+/// Half-width of the Dimorphos-centred view, in Dimorphos semi-major axes.
+const DIMORPHOS_VIEW_SEMI_AXES: f64 = 5.0;
+
+/// Arguments of `ground monte-carlo`.
+#[derive(Debug, clap::Args)]
+pub struct MonteCarloArgs {
+    /// Scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Number of samples N (a few thousand for mission analysis).
+    #[arg(long, default_value_t = DEFAULT_SAMPLES)]
+    pub samples: u64,
+    /// Run seed: sample i draws its parameters and rocks from generators
+    /// keyed by (seed, i), whatever the thread count.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Start from this synodic state instead of a landing condition:
+    /// x,y,z,vx,vy,vz in m and m/s from the barycentre (x towards
+    /// Dimorphos, z along the orbit normal).
+    #[arg(long, value_parser = parse_state, allow_hyphen_values = true)]
+    pub state: Option<[f64; 6]>,
+    /// Nominal landing condition (used unless --state is given): the first
+    /// bounce is applied at t = 0.
+    #[command(flatten)]
+    pub landing: LandingArgs,
+    /// Restitution uniform in [LO, HI] (default: the scenario's range,
+    /// 0.55,0.85 for the default scenario).
+    #[arg(long, value_name = "LO,HI", value_parser = parse_range, conflicts_with = "restitution")]
+    pub restitution_range: Option<(f64, f64)>,
+    /// Fixed restitution in [0, 1] for every sample.
+    #[arg(long)]
+    pub restitution: Option<f64>,
+    /// Each of Dimorphos' C20, C22, C40, C42, C44 times an independent
+    /// factor uniform in [1 − P/100, 1 + P/100] (needs spherical-harmonics
+    /// gravity for Dimorphos).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub stokes_percent: f64,
+    /// 1σ of each position component of a --state start (m).
+    #[arg(long, allow_negative_numbers = true)]
+    pub position_sigma_m: Option<f64>,
+    /// 1σ of each velocity component of a --state start (mm/s).
+    #[arg(long, allow_negative_numbers = true)]
+    pub velocity_sigma_mm_s: Option<f64>,
+    /// 1σ of the touchdown speed of a landing start (cm/s; redrawn until
+    /// positive).
+    #[arg(long, allow_negative_numbers = true)]
+    pub speed_sigma_cm_s: Option<f64>,
+    /// 1σ of the impact angle of a landing start (deg, at most 180;
+    /// redrawn until in [0°, 90°)).
+    #[arg(long, allow_negative_numbers = true)]
+    pub impact_angle_sigma_deg: Option<f64>,
+    /// 1σ of the azimuth of a landing start (deg).
+    #[arg(long, allow_negative_numbers = true)]
+    pub azimuth_sigma_deg: Option<f64>,
+    /// Rock model (default: the scenario's).
+    #[arg(long, value_enum)]
+    pub rocks: Option<RocksArg>,
+    /// Duration of each propagation from the start (h); default: the
+    /// scenario's final time.
+    #[arg(long, allow_negative_numbers = true)]
+    pub hours: Option<f64>,
+    /// Worker threads (default: rayon's, one per core). Results do not
+    /// depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory (default out/monte-carlo).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Keep the finished samples of an existing samples.csv in --out (same
+    /// campaign; --samples may grow) and run only the others.
+    #[arg(long)]
+    pub resume: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Parse `LO,HI`.
+fn parse_range(text: &str) -> Result<(f64, f64), String> {
+    let values: Result<Vec<f64>, _> = text.split(',').map(|v| v.trim().parse::<f64>()).collect();
+    match values.as_deref() {
+        Ok(&[lo, hi]) => Ok((lo, hi)),
+        _ => Err(format!(
+            "`{text}`: expected two comma-separated numbers LO,HI"
+        )),
+    }
+}
+
+fn argument(flag: &str, value: impl std::fmt::Display, expected: &str) -> CliError {
+    CliError::Argument(format!("{flag} {value}: expected {expected}"))
+}
+
+fn sigma(flag: &str, value: Option<f64>) -> Result<f64, CliError> {
+    match value {
+        None => Ok(0.0),
+        Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Some(v) => Err(argument(flag, v, "a finite standard deviation >= 0")),
+    }
+}
+
+/// The campaign spec from the arguments, each value checked with its flag.
+fn spec_from_args(
+    args: &MonteCarloArgs,
+    scenario: &crate::scenario::Scenario,
+) -> Result<CampaignSpec, CliError> {
+    let state_only = [
+        ("--position-sigma-m", args.position_sigma_m),
+        ("--velocity-sigma-mm-s", args.velocity_sigma_mm_s),
+    ];
+    let landing_only = [
+        ("--speed-sigma-cm-s", args.speed_sigma_cm_s),
+        ("--impact-angle-sigma-deg", args.impact_angle_sigma_deg),
+        ("--azimuth-sigma-deg", args.azimuth_sigma_deg),
+    ];
+    let start = match args.state {
+        Some(state) => {
+            if let Some((flag, _)) = landing_only.iter().find(|(_, v)| v.is_some()) {
+                return Err(CliError::Argument(format!(
+                    "{flag} applies to a landing-condition start, not to --state (use --position-sigma-m / --velocity-sigma-mm-s)"
+                )));
+            }
+            if let Some(v) = state.iter().find(|v| !v.is_finite()) {
+                return Err(argument("--state", v, "finite numbers x,y,z,vx,vy,vz"));
+            }
+            StartSpec::State {
+                position_m: [state[0], state[1], state[2]],
+                velocity_m_s: [state[3], state[4], state[5]],
+                position_sigma_m: sigma("--position-sigma-m", args.position_sigma_m)?,
+                velocity_sigma_mm_s: sigma("--velocity-sigma-mm-s", args.velocity_sigma_mm_s)?,
+            }
+        }
+        None => {
+            if let Some((flag, _)) = state_only.iter().find(|(_, v)| v.is_some()) {
+                return Err(CliError::Argument(format!(
+                    "{flag} applies to a --state start; a landing-condition start takes --speed-sigma-cm-s, --impact-angle-sigma-deg, --azimuth-sigma-deg"
+                )));
+            }
+            let landing = args.landing;
+            if !(landing.latitude_deg.is_finite() && (-90.0..=90.0).contains(&landing.latitude_deg))
+            {
+                return Err(argument(
+                    "--latitude-deg",
+                    landing.latitude_deg,
+                    "a latitude in [-90, 90]",
+                ));
+            }
+            if !landing.longitude_deg.is_finite() {
+                return Err(argument(
+                    "--longitude-deg",
+                    landing.longitude_deg,
+                    "a finite longitude",
+                ));
+            }
+            if !(landing.speed_cm_s.is_finite() && landing.speed_cm_s > 0.0) {
+                return Err(argument(
+                    "--speed-cm-s",
+                    landing.speed_cm_s,
+                    "a positive speed in cm/s",
+                ));
+            }
+            if !(landing.impact_angle_deg.is_finite()
+                && (0.0..90.0).contains(&landing.impact_angle_deg))
+            {
+                return Err(argument(
+                    "--impact-angle-deg",
+                    landing.impact_angle_deg,
+                    "an angle in [0, 90)",
+                ));
+            }
+            if !landing.azimuth_deg.is_finite() {
+                return Err(argument(
+                    "--azimuth-deg",
+                    landing.azimuth_deg,
+                    "a finite angle",
+                ));
+            }
+            let impact_angle_sigma_deg =
+                sigma("--impact-angle-sigma-deg", args.impact_angle_sigma_deg)?;
+            if impact_angle_sigma_deg > MAX_IMPACT_ANGLE_SIGMA_DEG {
+                return Err(argument(
+                    "--impact-angle-sigma-deg",
+                    impact_angle_sigma_deg,
+                    "a standard deviation in [0, 180] deg",
+                ));
+            }
+            StartSpec::Landing {
+                condition: landing.condition(),
+                speed_sigma_cm_s: sigma("--speed-sigma-cm-s", args.speed_sigma_cm_s)?,
+                impact_angle_sigma_deg,
+                azimuth_sigma_deg: sigma("--azimuth-sigma-deg", args.azimuth_sigma_deg)?,
+            }
+        }
+    };
+    let mut spec = CampaignSpec::for_scenario(scenario, start);
+    if let Some((lo, hi)) = args.restitution_range {
+        if !((0.0..=1.0).contains(&lo) && (0.0..=1.0).contains(&hi) && lo <= hi) {
+            return Err(argument(
+                "--restitution-range",
+                format!("{lo},{hi}"),
+                "LO,HI with 0 <= LO <= HI <= 1",
+            ));
+        }
+        spec.restitution = RestitutionSpec::Uniform {
+            lower: lo,
+            upper: hi,
+        };
+    }
+    if let Some(value) = args.restitution {
+        if !(0.0..=1.0).contains(&value) {
+            return Err(argument("--restitution", value, "a value in [0, 1]"));
+        }
+        spec.restitution = RestitutionSpec::Fixed(value);
+    }
+    if !(0.0..=100.0).contains(&args.stokes_percent) {
+        return Err(argument(
+            "--stokes-percent",
+            args.stokes_percent,
+            "a percentage in [0, 100]",
+        ));
+    }
+    spec.stokes_percent = args.stokes_percent;
+    if let Some(rocks) = args.rocks {
+        let contact = ContactArgs {
+            restitution: None,
+            rocks: Some(rocks),
+        };
+        spec.rocks = contact.parameters(scenario)?.rocks;
+    }
+    if args.samples == 0 {
+        return Err(argument("--samples", 0, "at least 1 sample"));
+    }
+    spec.samples = args.samples;
+    spec.run_seed = args.seed;
+    if let Some(hours) = args.hours {
+        if !(hours.is_finite() && hours > 0.0) {
+            return Err(argument("--hours", hours, "a positive duration in hours"));
+        }
+        spec.span_h = hours;
+    }
+    Ok(spec)
+}
+
+fn campaign_error(error: MonteCarloError) -> CliError {
+    match error {
+        MonteCarloError::Io { path, source } => CliError::Io { path, source },
+        MonteCarloError::StokesNeedSphericalHarmonics { .. } => {
+            CliError::Argument(format!("--stokes-percent: {error}"))
+        }
+        other => CliError::Other(other.to_string()),
+    }
+}
+
+fn progress_bar(quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(0);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{elapsed_precise} [{wide_bar}] {pos}/{len} samples  {per_sec}  ETA {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// Run `ground monte-carlo`.
+pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
+    let scenario = args.scenario.load()?;
+    let spec = spec_from_args(&args, &scenario)?;
+    let campaign = Campaign::new(&scenario, spec).map_err(campaign_error)?;
+    let threads = match args.threads {
+        Some(0) => return Err(argument("--threads", 0, "at least 1 thread")),
+        Some(n) => n,
+        None => 0,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CliError::Other(format!("--threads {threads}: {e}")))?;
+    let out = OutputDir::new(args.out.as_deref(), "monte-carlo")?;
+    let mode = if args.resume {
+        WriteMode::Resume
+    } else {
+        WriteMode::Fresh
+    };
+    let bar = progress_bar(args.quiet);
+    let on_progress = |progress: CampaignProgress| {
+        if progress.computed == 0 {
+            bar.set_length(progress.total - progress.resumed);
+            bar.reset();
+        }
+        bar.set_position(progress.computed);
+    };
+    let started = Instant::now();
+    let run = pool
+        .install(|| campaign.run_incremental(out.root(), mode, &on_progress))
+        .map_err(campaign_error);
+    bar.finish_and_clear();
+    let run = run?;
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let statistics = CampaignStatistics::from_results(&run.results);
+    let mut files = vec![SAMPLES_FILE.to_string(), SPEC_FILE.to_string()];
+    files.extend(plot(&out, &campaign, &run.results)?);
+    files.push("summary.json".into());
+    files.push("summary.md".into());
+    let report = Report {
+        scenario: scenario.source.label(),
+        campaign: &campaign,
+        run: &run,
+        statistics: &statistics,
+        threads: pool.current_num_threads(),
+        wall_time_s,
+        files: &files,
+    };
+    let summary_json = json!({
+        "command": "ground monte-carlo",
+        "scenario": report.scenario,
+        "spec": campaign.spec().to_json(),
+        "threads": report.threads,
+        "wall_time_s": wall_time_s,
+        "resumed_samples": run.resumed_samples,
+        "computed_samples": run.computed_samples,
+        "statistics": statistics.to_json(),
+        "files": files,
+    });
+    let text = serde_json::to_string_pretty(&summary_json)
+        .map_err(|e| CliError::Other(format!("summary.json: {e}")))?;
+    out.write("summary.json", &(text + "\n"))?;
+    let markdown = report.markdown();
+    out.write("summary.md", &markdown)?;
+    print!("{markdown}");
+    println!("files in {}", out.root().display());
+    Ok(())
+}
+
+/// Colour (palette index) and drawing order of each outcome in the scatter
+/// plots: rarer outcomes first, settled samples on top.
+const OUTCOME_STYLE: [(OutcomeKind, usize); 7] = [
+    (OutcomeKind::IntegrationFailed, 7),
+    (OutcomeKind::ImpactedWithoutBounce, 6),
+    (OutcomeKind::ReachedDeploymentDistance, 9),
+    (OutcomeKind::CrashedOnPrimary, 4),
+    (OutcomeKind::Escaped, 1),
+    (OutcomeKind::InFlight, 0),
+    (OutcomeKind::Settled, 2),
+];
+
+/// Point series of the final positions by outcome, relative to `origin_m`,
+/// keeping those for which `keep` holds; outcomes that did not occur are
+/// left out. With `partial`, the labels say how many of each are shown.
+fn outcome_series(
+    results: &[SampleResult],
+    origin_m: [f64; 3],
+    keep: impl Fn(&[f64; 3]) -> bool,
+    partial: bool,
+) -> Vec<PointSeries> {
+    OUTCOME_STYLE
+        .iter()
+        .filter_map(|&(kind, colour_index)| {
+            let points_m: Vec<[f64; 3]> = results
+                .iter()
+                .filter(|r| r.outcome == kind)
+                .map(|r| r.final_position_relative_to_m(origin_m))
+                .filter(|p| keep(p))
+                .collect();
+            let total = results.iter().filter(|r| r.outcome == kind).count();
+            let name = kind.as_str().replace('_', " ");
+            let label = if partial {
+                format!("{name} ({} of {total} shown)", points_m.len())
+            } else {
+                format!("{name} ({total})")
+            };
+            (total > 0).then_some(PointSeries {
+                label,
+                points_m,
+                colour_index,
+            })
+        })
+        .collect()
+}
+
+fn plot(
+    out: &OutputDir,
+    campaign: &Campaign,
+    results: &[SampleResult],
+) -> Result<Vec<String>, CliError> {
+    let propagator: &Propagator = campaign.propagator();
+    let units = propagator.units();
+    let span = units.time_from_h(campaign.spec().span_h);
+    let n = results.len();
+    let mut written = Vec::new();
+
+    let name = "final_positions_system.png";
+    let path = out.path(name);
+    let series = outcome_series(results, [0.0; 3], |_| true, false);
+    let title = format!(
+        "Final positions of {n} samples by outcome, synodic frame, origin at the barycentre (Didymos at t = {:.1} h)",
+        campaign.spec().span_h
+    );
+    scatter_projections_series(
+        &Figure::new(&path, title).with_size(1800, 640),
+        &series,
+        &[],
+        &body_outlines(propagator, span, false),
+    )
+    .map_err(|e| plot_error(&path, e))?;
+    written.push(name.to_string());
+
+    let name = "final_positions_dimorphos.png";
+    let path = out.path(name);
+    let dimorphos_m = units.position_to_m(propagator.dynamics().secondary_position());
+    let a_m = units.length_to_m(propagator.dimorphos().surface().semi_axes()[0]);
+    let window_m = DIMORPHOS_VIEW_SEMI_AXES * a_m;
+    let inside = |p: &[f64; 3]| p.iter().all(|c| c.abs() <= window_m);
+    let series = outcome_series(results, dimorphos_m, inside, true);
+    let shown: usize = series.iter().map(|s| s.points_m.len()).sum();
+    let title = format!(
+        "Final positions near Dimorphos, origin at its centre: {shown} of {n} samples within ±{window_m:.0} m"
+    );
+    let mut bodies = body_outlines(propagator, span, true);
+    bodies.retain(|b| b.label == "Dimorphos");
+    scatter_projections_series(
+        &Figure::new(&path, title).with_size(1800, 640),
+        &series,
+        &[],
+        &bodies,
+    )
+    .map_err(|e| plot_error(&path, e))?;
+    written.push(name.to_string());
+
+    let settling: Vec<f64> = results
+        .iter()
+        .filter(|r| r.settled.is_some())
+        .map(|r| r.end_time_h)
+        .collect();
+    if let Some(histogram) = count_histogram(&settling) {
+        let name = "settling_time.png";
+        let path = out.path(name);
+        histogram_with_curve(
+            &Figure::new(
+                &path,
+                format!("Settling time of the {} settled samples", settling.len()),
+            ),
+            "settling time after the start (h)",
+            &histogram,
+            &[],
+        )
+        .map_err(|e| plot_error(&path, e))?;
+        written.push(name.to_string());
+    }
+    Ok(written)
+}
+
+/// Counts of `values` in √n bins (between 5 and 40) over their range.
+fn count_histogram(values: &[f64]) -> Option<Histogram> {
+    let summary = Summary::of(values)?;
+    let bins = ((values.len() as f64).sqrt().ceil() as usize).clamp(5, 40);
+    let (lo, hi) = if summary.max > summary.min {
+        (summary.min, summary.max)
+    } else {
+        (summary.min - 0.5, summary.max + 0.5)
+    };
+    let width = (hi - lo) / bins as f64;
+    let bin_edges: Vec<f64> = (0..=bins).map(|k| lo + width * k as f64).collect();
+    let mut heights = vec![0.0; bins];
+    for v in values {
+        let k = (((v - lo) / width).floor().max(0.0) as usize).min(bins - 1);
+        if let Some(h) = heights.get_mut(k) {
+            *h += 1.0;
+        }
+    }
+    Some(Histogram {
+        bin_edges,
+        heights,
+        y_label: "samples per bin".into(),
+        label: "settled samples".into(),
+    })
+}
+
+/// Everything the Markdown summary shows.
+struct Report<'a> {
+    scenario: String,
+    campaign: &'a Campaign,
+    run: &'a CampaignRun,
+    statistics: &'a CampaignStatistics,
+    threads: usize,
+    wall_time_s: f64,
+    files: &'a [String],
+}
+
+impl Report<'_> {
+    fn markdown(&self) -> String {
+        use std::fmt::Write;
+        let spec = self.campaign.spec();
+        let stats = self.statistics;
+        let mut text = String::new();
+        let _ = writeln!(text, "# ground monte-carlo\n");
+        let _ = writeln!(text, "- scenario: {}", self.scenario);
+        match spec.start {
+            StartSpec::State {
+                position_m,
+                velocity_m_s,
+                position_sigma_m,
+                velocity_sigma_mm_s,
+            } => {
+                let _ = writeln!(
+                    text,
+                    "- start: state r = {position_m:?} m, v = {velocity_m_s:?} m/s (synodic, from the barycentre); 1σ per axis {position_sigma_m} m, {velocity_sigma_mm_s} mm/s"
+                );
+            }
+            StartSpec::Landing {
+                condition: c,
+                speed_sigma_cm_s,
+                impact_angle_sigma_deg,
+                azimuth_sigma_deg,
+            } => {
+                let _ = writeln!(
+                    text,
+                    "- start: touchdown at latitude {}°, longitude {}°, {} cm/s, impact angle {}°, azimuth {}°; 1σ: speed {speed_sigma_cm_s} cm/s, angle {impact_angle_sigma_deg}°, azimuth {azimuth_sigma_deg}°",
+                    c.latitude_deg,
+                    c.longitude_deg,
+                    c.speed_m_s * 1e2,
+                    c.impact_angle_deg,
+                    c.azimuth_deg
+                );
+            }
+        }
+        let restitution = match spec.restitution {
+            RestitutionSpec::Fixed(value) => format!("fixed {value}"),
+            RestitutionSpec::Uniform { lower, upper } => format!("uniform in [{lower}, {upper}]"),
+        };
+        let _ = writeln!(text, "- restitution: {restitution}");
+        let varied: Vec<&str> = StokesFactors::NAMES
+            .iter()
+            .zip(self.campaign.stokes_terms_varied())
+            .filter(|(_, varied)| *varied)
+            .map(|(name, _)| *name)
+            .collect();
+        if varied.is_empty() {
+            let _ = writeln!(text, "- Dimorphos Stokes coefficients: nominal");
+        } else {
+            let p = spec.stokes_percent;
+            let _ = writeln!(
+                text,
+                "- Dimorphos Stokes coefficients: {} each × U[{}, {}] (±{p} %)",
+                varied.join(", ").to_uppercase(),
+                1.0 - p / 100.0,
+                1.0 + p / 100.0
+            );
+        }
+        let _ = match spec.rocks {
+            None => writeln!(text, "- rocks: off (smooth surface)"),
+            Some(r) => writeln!(
+                text,
+                "- rocks: normal tilt 90° × Beta(α = {}, β = {})",
+                r.alpha, r.beta
+            ),
+        };
+        let _ = writeln!(
+            text,
+            "- samples: {} (seed {}; {} resumed from samples.csv, {} computed), span {} h, {} thread(s), wall time {:.1} s",
+            stats.samples,
+            spec.run_seed,
+            self.run.resumed_samples,
+            self.run.computed_samples,
+            spec.span_h,
+            self.threads,
+            self.wall_time_s
+        );
+        let _ = writeln!(
+            text,
+            "\n## Outcomes\n\n| outcome | samples | fraction | 1σ (binomial) |\n|---|---:|---:|---:|"
+        );
+        for o in &stats.outcomes {
+            let _ = writeln!(
+                text,
+                "| {} | {} | {:.4} | {:.4} |",
+                o.kind.as_str(),
+                o.count,
+                o.fraction,
+                o.standard_error
+            );
+        }
+        let row = |text: &mut String, name: &str, s: Option<&Summary>, digits: usize| {
+            let _ = match s {
+                Some(s) => writeln!(
+                    text,
+                    "| {name} | {} | {:.d$} | {:.d$} | {:.d$} | {:.d$} |",
+                    s.count,
+                    s.mean,
+                    s.standard_deviation,
+                    s.min,
+                    s.max,
+                    d = digits
+                ),
+                None => writeln!(text, "| {name} | 0 | – | – | – | – |"),
+            };
+        };
+        let header =
+            "| quantity | samples | mean | 1σ | min | max |\n|---|---:|---:|---:|---:|---:|";
+        let _ = writeln!(
+            text,
+            "\n## Settled sites (Dimorphos body frame)\n\n{header}"
+        );
+        let site = stats.settled_site;
+        row(
+            &mut text,
+            "latitude (deg)",
+            site.as_ref().map(|s| &s.latitude_deg),
+            3,
+        );
+        row(
+            &mut text,
+            "longitude (deg)",
+            site.as_ref().map(|s| &s.longitude_deg),
+            3,
+        );
+        for (k, axis) in ["x (m)", "y (m)", "z (m)"].iter().enumerate() {
+            row(
+                &mut text,
+                axis,
+                site.as_ref().and_then(|s| s.position_m.get(k)),
+                2,
+            );
+        }
+        let _ = writeln!(text, "\n## Times and touchdowns\n\n{header}");
+        row(
+            &mut text,
+            "settling time (h)",
+            stats.settling_time_h.as_ref(),
+            3,
+        );
+        row(
+            &mut text,
+            "end time, all samples (h)",
+            stats.end_time_h.as_ref(),
+            3,
+        );
+        row(&mut text, "bounces", stats.bounces.as_ref(), 2);
+        row(
+            &mut text,
+            "first touchdown speed (cm/s)",
+            stats.first_touchdown_speed_cm_s.as_ref(),
+            3,
+        );
+        row(
+            &mut text,
+            "first touchdown angle (deg)",
+            stats.first_touchdown_angle_deg.as_ref(),
+            2,
+        );
+        let _ = writeln!(text, "\nfiles: {}", self.files.join(", "));
+        text
+    }
+}

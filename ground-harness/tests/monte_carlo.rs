@@ -1,0 +1,353 @@
+//! Monte Carlo campaigns end to end: thread-count independence, resumed
+//! runs, and the `ground monte-carlo` command.
+//!
+//! Campaigns here are small (at most 16 samples of at most 3 h each) so the
+//! suite stays fast in the test profile.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use ground_harness::contact::OutcomeKind;
+use ground_harness::monte_carlo::{
+    Campaign, CampaignSpec, DrawnStart, MonteCarloError, SAMPLES_FILE, SPEC_FILE, SampleResult,
+    StartSpec, WriteMode, format_sample_row, read_samples,
+};
+use ground_harness::propagation::LandingCondition;
+use ground_harness::scenario::Scenario;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("ground-monte-carlo-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Landing at the DART crater at 5 cm/s, 20°, with every uncertainty on:
+/// restitution over the scenario range, Stokes ±10 %, speed, angle and
+/// azimuth errors, nominal rocks.
+fn campaign(samples: u64, seed: u64) -> Campaign {
+    let scenario = Scenario::builtin(Scenario::DEFAULT_NAME).unwrap();
+    let start = StartSpec::Landing {
+        condition: LandingCondition {
+            latitude_deg: 0.0,
+            longitude_deg: 90.0,
+            speed_m_s: 0.05,
+            impact_angle_deg: 20.0,
+            azimuth_deg: 0.0,
+        },
+        speed_sigma_cm_s: 1.0,
+        impact_angle_sigma_deg: 10.0,
+        azimuth_sigma_deg: 20.0,
+    };
+    let mut spec = CampaignSpec::for_scenario(&scenario, start);
+    spec.stokes_percent = 10.0;
+    spec.rocks = Some(ground_harness::contact::RockModel {
+        alpha: scenario.surface.rock_tilt.nominal.alpha,
+        beta: scenario.surface.rock_tilt.nominal.beta,
+    });
+    spec.samples = samples;
+    spec.run_seed = seed;
+    spec.span_h = 3.0;
+    Campaign::new(&scenario, spec).unwrap()
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}
+
+/// Every number of a result as bits (the row is written in shortest
+/// round-trip form, so equal rows mean equal bits), plus the parsed kind.
+fn bits(result: &SampleResult) -> (String, OutcomeKind, Vec<u64>) {
+    let mut numbers = vec![
+        result.parameters.restitution.to_bits(),
+        result.end_time_h.to_bits(),
+    ];
+    numbers.extend(result.final_position_m.iter().map(|v| v.to_bits()));
+    if let Some(site) = result.settled {
+        numbers.push(site.latitude_deg.to_bits());
+        numbers.push(site.longitude_deg.to_bits());
+    }
+    if let Some(touchdown) = result.first_touchdown {
+        numbers.push(touchdown.speed_m_s.to_bits());
+    }
+    (format_sample_row(result), result.outcome, numbers)
+}
+
+fn run_in(campaign: &Campaign, threads: usize, dir: &Path, mode: WriteMode) -> Vec<SampleResult> {
+    pool(threads)
+        .install(|| campaign.run_incremental(dir, mode, &|_| {}))
+        .unwrap()
+        .results
+}
+
+#[test]
+fn one_and_two_threads_give_bit_identical_samples_and_files() {
+    let started = std::time::Instant::now();
+    let campaign = campaign(16, 7);
+    // Reference: each sample on its own, in index order, no thread pool.
+    let serial: Vec<SampleResult> = (0..16).map(|i| campaign.run_sample(i).unwrap()).collect();
+    let (one, two) = (scratch("threads-1"), scratch("threads-2"));
+    let on_one = run_in(&campaign, 1, &one, WriteMode::Fresh);
+    let on_two = run_in(&campaign, 2, &two, WriteMode::Fresh);
+    for (k, reference) in serial.iter().enumerate() {
+        assert_eq!(bits(&on_one[k]), bits(reference), "sample {k}, 1 thread");
+        assert_eq!(bits(&on_two[k]), bits(reference), "sample {k}, 2 threads");
+    }
+    let file_one = std::fs::read(one.join(SAMPLES_FILE)).unwrap();
+    let file_two = std::fs::read(two.join(SAMPLES_FILE)).unwrap();
+    assert_eq!(file_one, file_two);
+    assert_eq!(
+        std::fs::read(one.join(SPEC_FILE)).unwrap(),
+        std::fs::read(two.join(SPEC_FILE)).unwrap()
+    );
+    // The file reads back to the same bits.
+    let read = read_samples(&one.join(SAMPLES_FILE)).unwrap();
+    assert_eq!(read.len(), 16);
+    for (a, b) in read.iter().zip(&serial) {
+        assert_eq!(bits(a), bits(b));
+    }
+    // The samples really differ from one another: the draws took effect.
+    let restitutions: std::collections::BTreeSet<u64> = serial
+        .iter()
+        .map(|r| r.parameters.restitution.to_bits())
+        .collect();
+    assert_eq!(restitutions.len(), 16);
+    let speeds: std::collections::BTreeSet<u64> = serial
+        .iter()
+        .map(|r| match r.parameters.start {
+            DrawnStart::Landing(c) => c.speed_m_s.to_bits(),
+            DrawnStart::State { .. } => 0,
+        })
+        .collect();
+    assert_eq!(speeds.len(), 16);
+    let elapsed = started.elapsed().as_secs_f64();
+    assert!(elapsed < 120.0, "3 x 16 samples took {elapsed:.1} s");
+}
+
+#[test]
+fn a_resumed_run_skips_finished_samples_and_ends_with_the_uninterrupted_file() {
+    let campaign = campaign(12, 3);
+    let whole = scratch("resume-whole");
+    run_in(&campaign, 2, &whole, WriteMode::Fresh);
+    let reference = std::fs::read_to_string(whole.join(SAMPLES_FILE)).unwrap();
+    let lines: Vec<&str> = reference.split_inclusive('\n').collect();
+    assert_eq!(lines.len(), 13);
+
+    // An interrupted run: the header, five rows and half of the sixth.
+    let cut = scratch("resume-cut");
+    std::fs::copy(whole.join(SPEC_FILE), cut.join(SPEC_FILE)).unwrap();
+    let mut partial: String = lines[..6].concat();
+    partial.push_str(&lines[6][..lines[6].len() / 2]);
+    std::fs::write(cut.join(SAMPLES_FILE), partial).unwrap();
+    let computed = std::sync::Mutex::new(Vec::new());
+    let run = pool(2)
+        .install(|| {
+            campaign.run_incremental(&cut, WriteMode::Resume, &|p| {
+                computed.lock().unwrap().push(p.computed);
+            })
+        })
+        .unwrap();
+    assert_eq!((run.resumed_samples, run.computed_samples), (5, 7));
+    assert_eq!(computed.into_inner().unwrap().last(), Some(&7));
+    assert_eq!(run.results.len(), 12);
+    assert_eq!(
+        std::fs::read_to_string(cut.join(SAMPLES_FILE)).unwrap(),
+        reference
+    );
+
+    // A campaign run with fewer samples and extended by resuming.
+    let grown = scratch("resume-grown");
+    run_in(&self::campaign(4, 3), 1, &grown, WriteMode::Fresh);
+    let run = pool(2)
+        .install(|| campaign.run_incremental(&grown, WriteMode::Resume, &|_| {}))
+        .unwrap();
+    assert_eq!((run.resumed_samples, run.computed_samples), (4, 8));
+    assert_eq!(
+        std::fs::read_to_string(grown.join(SAMPLES_FILE)).unwrap(),
+        reference
+    );
+
+    // Resuming a finished campaign computes nothing and changes nothing.
+    let run = pool(1)
+        .install(|| campaign.run_incremental(&grown, WriteMode::Resume, &|_| {}))
+        .unwrap();
+    assert_eq!(run.computed_samples, 0);
+    assert_eq!(
+        std::fs::read_to_string(grown.join(SAMPLES_FILE)).unwrap(),
+        reference
+    );
+
+    // Another seed is another campaign: refused, the file left alone.
+    let error = pool(1)
+        .install(|| self::campaign(12, 4).run_incremental(&grown, WriteMode::Resume, &|_| {}))
+        .unwrap_err();
+    assert!(
+        matches!(error, MonteCarloError::SpecMismatch { .. }),
+        "{error}"
+    );
+    assert!(error.to_string().contains("run_seed: 3 -> 4"), "{error}");
+    assert_eq!(
+        std::fs::read_to_string(grown.join(SAMPLES_FILE)).unwrap(),
+        reference
+    );
+}
+
+fn ground(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ground"))
+        .args(args)
+        .output()
+        .expect("run ground")
+}
+
+#[test]
+fn the_command_writes_every_file_and_resumes() {
+    let dir = scratch("cli");
+    let out = dir.to_str().unwrap();
+    let common = [
+        "monte-carlo",
+        "--hours",
+        "2",
+        "--restitution-range",
+        "0.55,0.85",
+        "--rocks",
+        "nominal",
+        "--speed-sigma-cm-s",
+        "0.5",
+        "--threads",
+        "2",
+        "--quiet",
+        "--out",
+        out,
+    ];
+    let output = ground(&[&common[..], &["--samples", "6"]].concat());
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8(output.stdout).unwrap();
+    for kind in OutcomeKind::ALL {
+        assert!(
+            stdout.contains(&format!("| {} |", kind.as_str())),
+            "{stdout}"
+        );
+    }
+    for file in [
+        "samples.csv",
+        "spec.json",
+        "summary.json",
+        "summary.md",
+        "final_positions_system.png",
+        "final_positions_dimorphos.png",
+    ] {
+        let length = std::fs::metadata(dir.join(file)).unwrap().len();
+        assert!(length > 0, "{file} is empty");
+    }
+    let csv = std::fs::read_to_string(dir.join("samples.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    assert!(csv.starts_with("sample_index,restitution,"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let outcomes = summary["statistics"]["outcomes"].as_array().unwrap();
+    assert_eq!(outcomes.len(), 7);
+    let total: f64 = outcomes
+        .iter()
+        .map(|o| o["fraction"].as_f64().unwrap())
+        .sum();
+    assert!((total - 1.0).abs() < 1e-12);
+
+    let output = ground(&[&common[..], &["--samples", "8", "--resume"]].concat());
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8(output.stdout).unwrap();
+    assert!(
+        stdout.contains("6 resumed from samples.csv, 2 computed"),
+        "{stdout}"
+    );
+    let csv_grown = std::fs::read_to_string(dir.join("samples.csv")).unwrap();
+    assert_eq!(csv_grown.lines().count(), 9);
+    assert!(csv_grown.starts_with(&csv));
+}
+
+#[test]
+fn invalid_values_are_reported_with_their_flag() {
+    let dir = scratch("cli-invalid");
+    let out = dir.to_str().unwrap();
+    let cases: [(&[&str], &[&str]); 6] = [
+        (
+            &["--restitution-range", "0.9,0.5"],
+            &["--restitution-range", "0.9,0.5", "LO <= HI"],
+        ),
+        (
+            &["--restitution", "1.5"],
+            &["--restitution", "1.5", "[0, 1]"],
+        ),
+        (
+            &["--position-sigma-m", "3"],
+            &["--position-sigma-m", "--state"],
+        ),
+        (
+            &["--speed-sigma-cm-s", "-1"],
+            &["--speed-sigma-cm-s", "-1", ">= 0"],
+        ),
+        (&["--threads", "0"], &["--threads", "0", "at least 1"]),
+        (
+            &["--impact-angle-deg", "95"],
+            &["--impact-angle-deg", "95", "[0, 90)"],
+        ),
+    ];
+    for (args, expected) in cases {
+        let output = ground(
+            &[
+                &["monte-carlo", "--samples", "2", "--quiet", "--out", out][..],
+                args,
+            ]
+            .concat(),
+        );
+        assert_eq!(output.status.code(), Some(1), "{args:?}");
+        let message = String::from_utf8(output.stderr).unwrap();
+        for text in expected {
+            assert!(message.contains(text), "{args:?}: {message}");
+        }
+    }
+    // Stokes uncertainty with an exact-ellipsoid Dimorphos.
+    let scenario = dir.join("exact.toml");
+    std::fs::write(
+        &scenario,
+        "base = \"didymos-post-impact\"\n[bodies.dimorphos.gravity]\nmodel = \"ellipsoid\"\n",
+    )
+    .unwrap();
+    let output = ground(&[
+        "monte-carlo",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--stokes-percent",
+        "10",
+        "--quiet",
+        "--out",
+        out,
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    let message = String::from_utf8(output.stderr).unwrap();
+    assert!(
+        message.contains("--stokes-percent") && message.contains("spherical-harmonics"),
+        "{message}"
+    );
+    // A malformed range is a usage error (clap, exit 2) naming the flag.
+    let output = ground(&["monte-carlo", "--restitution-range", "0.5", "--out", out]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        String::from_utf8(output.stderr)
+            .unwrap()
+            .contains("--restitution-range")
+    );
+}
