@@ -33,6 +33,14 @@ mod tests;
 /// Tolerance on the ellipsoid function at a located touchdown.
 pub const TOUCHDOWN_TOLERANCE: f64 = 1e-12;
 
+/// Depth (in the ellipsoid function E) below the surface at an accepted
+/// step's end that reveals a touchdown the event search missed.
+const MISSED_TOUCHDOWN_DEPTH: f64 = 1e-9;
+
+/// How often an arc with a missed touchdown is integrated again, each time
+/// with a sixteenth of the previous maximum step.
+const MAX_ARC_RETRIES: u32 = 6;
+
 /// Why a propagation could not be set up or run.
 #[derive(Debug, thiserror::Error)]
 pub enum PropagationError {
@@ -550,31 +558,59 @@ impl Run<'_> {
                 Err(outcome) => return Ok(self.settled(outcome, t)),
             }
         }
-        let mut integrator = Dop853::new(p.settings)?;
         let events = p.events(request.stop_at_deployment_distance);
+        let surface = p.dimorphos.surface();
         loop {
-            let mut arc_samples = Vec::new();
-            let interval = request.sample_interval;
-            let mut observer = |step: &AcceptedStep<'_, 6>| {
-                if let Some(interval) = interval {
-                    for time in step.grid_times(t0, interval) {
-                        arc_samples.push(StateSample {
-                            t: time,
-                            state: step.evaluate(time),
-                        });
+            // A hop shorter than the event sampling within one step can slip
+            // through unseen (start at E ≈ 1, end inside the body). Every
+            // accepted step end is checked; if it lies inside Dimorphos the
+            // arc is integrated again with a smaller maximum step.
+            let mut max_step = p.settings.max_step_size;
+            let mut attempts = 0;
+            let (arc, arc_samples) = loop {
+                let mut integrator = Dop853::new(Settings {
+                    max_step_size: max_step,
+                    ..p.settings
+                })?;
+                let mut arc_samples = Vec::new();
+                let mut missed_at = None;
+                let interval = request.sample_interval;
+                let mut observer = |step: &AcceptedStep<'_, 6>| {
+                    let inside = surface.surface_function(
+                        p.dynamics.secondary_body_position(position(&step.y_end)),
+                    ) < 1.0 - MISSED_TOUCHDOWN_DEPTH;
+                    if inside {
+                        missed_at = Some(step.t_end);
+                        return ControlFlow::Break(());
                     }
+                    if let Some(interval) = interval {
+                        for time in step.grid_times(t0, interval) {
+                            arc_samples.push(StateSample {
+                                t: time,
+                                state: step.evaluate(time),
+                            });
+                        }
+                    }
+                    ControlFlow::Continue(())
+                };
+                let arc = integrator.integrate_with(
+                    &mut &p.dynamics,
+                    t,
+                    y,
+                    t_end,
+                    &events,
+                    Some(&mut observer),
+                )?;
+                add_statistics(&mut self.statistics, &arc.statistics);
+                match missed_at {
+                    Some(t_missed) if attempts < MAX_ARC_RETRIES => {
+                        attempts += 1;
+                        max_step = ((t_missed - t).abs() / 16.0).min(max_step);
+                    }
+                    _ => break (arc, arc_samples),
                 }
-                ControlFlow::Continue(())
             };
-            let arc = integrator.integrate_with(
-                &mut &p.dynamics,
-                t,
-                y,
-                t_end,
-                &events,
-                Some(&mut observer),
-            )?;
-            add_statistics(&mut self.statistics, &arc.statistics);
+
             // Grid points past an event root belong to the step, not the arc.
             let direction = request.span.signum();
             self.samples.extend(

@@ -261,3 +261,57 @@ fn landing_conditions_are_validated_and_mapped() {
         .is_err()
     );
 }
+
+#[test]
+fn low_hops_inside_one_loose_step_are_not_missed() {
+    // At rtol 1e-6 a 0.4 m hop after the 8th bounce of this landing fits in
+    // one step; without the step-end check the lander sank into Dimorphos
+    // and the run failed. It must settle like the tight-tolerance run.
+    let loose = Scenario::from_toml_str(
+        "base = \"didymos-post-impact\"\n[integrator]\nrtol = 1e-6\natol = 1e-8\n",
+        "loose",
+    )
+    .unwrap();
+    let tight = Scenario::builtin("didymos-post-impact").unwrap();
+    let condition = LandingCondition {
+        latitude_deg: 0.0,
+        longitude_deg: 90.0,
+        speed_m_s: 0.07,
+        impact_angle_deg: 45.0,
+        azimuth_deg: 0.0,
+    };
+    let run = |scenario: &Scenario| {
+        let p = Propagator::from_scenario(scenario).unwrap();
+        let contact = ContactParameters {
+            restitution: 0.7,
+            rocks: Some(crate::contact::RockModel {
+                alpha: 1.5514,
+                beta: 2.8973,
+            }),
+            ..crate::propagation::scenario_contact_parameters(scenario)
+        };
+        let p = p.with_contact(contact).unwrap();
+        let span = p.units().time_from_h(12.0);
+        p.propagate(&Request {
+            run_seed: 2024,
+            ..Request::from_landing(0.0, condition, span)
+        })
+        .unwrap()
+    };
+    let (loose, tight) = (run(&loose), run(&tight));
+    assert!(tight.outcome.is_settled(), "{:?}", tight.outcome);
+    assert!(loose.outcome.is_settled(), "{:?}", loose.outcome);
+    println!(
+        "tight: {} impacts, loose: {} impacts",
+        tight.impacts.len(),
+        loose.impacts.len()
+    );
+    let surface = *Propagator::from_scenario(&Scenario::builtin("didymos-post-impact").unwrap())
+        .unwrap()
+        .dimorphos()
+        .surface();
+    for impact in &loose.impacts {
+        let e = surface.surface_function(impact.position);
+        assert!((e - 1.0).abs() <= TOUCHDOWN_TOLERANCE);
+    }
+}
