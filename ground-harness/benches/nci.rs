@@ -1,6 +1,7 @@
 //! NCI engine cost: building a surrogate from grid values (black box
 //! excluded) and evaluating it, for d = 4, 6, 9 at levels 1–4; and the
-//! DCT-I used per tensor line, direct against an FFT-based library.
+//! DCT-I used per tensor line: the one `Dct1` selects (direct up to 9
+//! points, rustdct above) against rustdct for every size.
 //!
 //! `cargo bench -p ground-harness --bench nci`
 #![allow(missing_docs, clippy::unwrap_used)]
@@ -90,9 +91,11 @@ fn dct_cost(c: &mut Criterion) {
     for points in [3usize, 5, 9, 17, 33] {
         let values: Vec<f64> = (0..points).map(|j| (j as f64 * 0.7).sin()).collect();
         let mut out = vec![0.0; points];
-        group.bench_with_input(BenchmarkId::new("direct", points), &points, |b, _| {
-            b.iter(|| direct.transform(black_box(&values), &mut out))
-        });
+        group.bench_with_input(
+            BenchmarkId::new("dct1_selected", points),
+            &points,
+            |b, _| b.iter(|| direct.transform(black_box(&values), &mut out)),
+        );
         let plan = planner.plan_dct1(points);
         let mut buffer = values.clone();
         let mut scratch = vec![0.0; plan.get_scratch_len()];

@@ -12,15 +12,24 @@ use super::clenshaw_curtis;
 use super::sparse_grid::{SparseGrid, for_each_tensor_index, multi_levels};
 use std::collections::BTreeMap;
 
+/// Lines of at most this many points use the direct transform; longer ones
+/// use `rustdct`. Measured with `cargo bench -p ground-harness --bench nci`
+/// (group `dct1_line`): direct 17 / 33 / 72 ns against rustdct 22 / 37 /
+/// 100 ns at 3 / 5 / 9 points, but 213 / 810 ns against 113 / 205 ns at
+/// 17 / 33 points.
+pub const DIRECT_DCT_MAX_POINTS: usize = 9;
+
 /// DCT-I of one line: for f_j at the extrema x_j = cos(πj/N), j = 0..=N,
 /// the coefficients a_n of the interpolant Σ_n a_n T_n with
 /// a_n = (2/N) Σ''_j f_j cos(πnj/N) (Σ'' halves the first and last terms),
-/// a_0 and a_N halved again. Direct O(N²) evaluation with a cosine table:
-/// for the N ≤ 32 used here it is faster than an FFT-based transform (see
-/// `ground bench` / the nci benchmark).
+/// a_0 and a_N halved again. Short lines by a direct O(N²) sum with a
+/// cosine table, long ones by `rustdct`'s DCT-I (whose output is exactly
+/// the Σ'' sum), whichever is faster for the size.
 pub struct Dct1 {
-    /// N for each table (index = number of points).
+    /// Cosine tables of the direct transform (index = number of points).
     cosines: Vec<Vec<f64>>,
+    /// FFT-based plans for longer lines (index = number of points).
+    plans: Vec<Option<std::sync::Arc<dyn rustdct::Dct1<f64>>>>,
 }
 
 impl Default for Dct1 {
@@ -30,12 +39,18 @@ impl Default for Dct1 {
 }
 
 impl Dct1 {
-    /// Cosine tables for every rule up to 33 points.
+    /// Tables and plans for every rule up to 33 points.
     pub fn new() -> Dct1 {
         let mut cosines = vec![Vec::new(); 34];
-        for (m, table) in cosines.iter_mut().enumerate().skip(2) {
+        let mut plans = vec![None; 34];
+        let mut planner = rustdct::DctPlanner::new();
+        for m in 2..34 {
+            if m > DIRECT_DCT_MAX_POINTS {
+                plans[m] = Some(planner.plan_dct1(m));
+                continue;
+            }
             let n = m - 1;
-            *table = (0..m * m)
+            cosines[m] = (0..m * m)
                 .map(|ij| {
                     let (i, j) = (ij / m, ij % m);
                     // cos(π i j / N) reduced to an exact argument in [0, 2N).
@@ -44,10 +59,16 @@ impl Dct1 {
                 })
                 .collect();
         }
-        Dct1 { cosines }
+        Dct1 { cosines, plans }
     }
 
-    /// Transform `values` (m points) into `out` (m coefficients).
+    /// The shared instance (tables and plans are built once per process).
+    pub fn shared() -> &'static Dct1 {
+        static SHARED: std::sync::OnceLock<Dct1> = std::sync::OnceLock::new();
+        SHARED.get_or_init(Dct1::new)
+    }
+
+    /// Transform `values` (m ≤ 33 points) into `out` (m coefficients).
     pub fn transform(&self, values: &[f64], out: &mut [f64]) {
         let m = values.len();
         if m == 1 {
@@ -55,6 +76,15 @@ impl Dct1 {
             return;
         }
         let n = m - 1;
+        if let Some(Some(plan)) = self.plans.get(m) {
+            out[..m].copy_from_slice(values);
+            plan.process_dct1(&mut out[..m]);
+            for (i, coefficient) in out.iter_mut().enumerate().take(m) {
+                let halve = if i == 0 || i == n { 0.5 } else { 1.0 };
+                *coefficient *= 2.0 * halve / n as f64;
+            }
+            return;
+        }
         let table = &self.cosines[m];
         for (i, coefficient) in out.iter_mut().enumerate().take(m) {
             let row = &table[i * m..(i + 1) * m];
@@ -88,7 +118,7 @@ pub fn interpolate(
 ) -> Vec<(Vec<u8>, Vec<f64>)> {
     let d = grid.dimension();
     let level = grid.level();
-    let dct = Dct1::new();
+    let dct = Dct1::shared();
     let mut coefficients: BTreeMap<Vec<u8>, Vec<f64>> = BTreeMap::new();
     for levels in multi_levels(d, level) {
         let excess: usize = levels.iter().map(|l| l - 1).sum();
@@ -101,7 +131,7 @@ pub fn interpolate(
             continue;
         }
         let shape: Vec<usize> = levels.iter().map(|&l| clenshaw_curtis::points(l)).collect();
-        let tensor = tensor_coefficients(grid, &levels, &shape, values, n_outputs, &dct);
+        let tensor = tensor_coefficients(grid, &levels, &shape, values, n_outputs, dct);
         let mut position = 0;
         for_each_tensor_index(&shape, |index| {
             let multi_index: Vec<u8> = index.iter().map(|&j| j as u8).collect();
