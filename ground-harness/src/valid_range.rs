@@ -152,6 +152,8 @@ impl fmt::Display for ValidRange {
 pub mod inputs {
     use super::ValidRange;
 
+    /// `--deployment-distance-m` of `min-velocity` (from the barycentre).
+    pub const DEPLOYMENT_DISTANCE_M: ValidRange = ValidRange::open_closed(0.0, 1e6, "m");
     /// `--tolerance-cm-s` of `min-velocity`.
     pub const SPEED_TOLERANCE_CM_S: ValidRange = ValidRange::closed(1e-9, 10.0, "cm/s");
     /// `--threshold` of `gamma-map` (γ̃, dimensionless).

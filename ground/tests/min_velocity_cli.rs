@@ -89,6 +89,10 @@ fn invalid_flags_are_reported_by_name() {
         (&["--impact-angle-deg", "90"][..], "--impact-angle-deg"),
         (&["--maps", "moon"][..], "--maps"),
         (&["--hours", "0"][..], "--hours"),
+        (
+            &["--deployment-distance-m", "20000"][..],
+            "--deployment-distance-m",
+        ),
     ] {
         let output = ground(&[&["min-velocity", "--out", out, "--quiet"][..], flags].concat());
         assert!(!output.status.success(), "{flags:?} was accepted");

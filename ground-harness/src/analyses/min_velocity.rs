@@ -129,6 +129,9 @@ pub struct SearchConfig {
     pub max_speed_cm_s: f64,
     /// Sparse-grid level of the set version; `None`: nominal only.
     pub set_level: Option<usize>,
+    /// Deployment distance from the barycentre (m); `None`: the scenario's
+    /// (`outcome.deployment_distance_m`, 2 km by default).
+    pub deployment_distance_m: Option<f64>,
 }
 
 impl Default for SearchConfig {
@@ -139,6 +142,7 @@ impl Default for SearchConfig {
             tolerance_cm_s: DEFAULT_TOLERANCE_CM_S,
             max_speed_cm_s: DEFAULT_MAX_SPEED_CM_S,
             set_level: Some(2),
+            deployment_distance_m: None,
         }
     }
 }
@@ -561,7 +565,26 @@ impl MinVelocity {
                 expected: format!("a sparse-grid level in 0..={MAX_LEVEL}"),
             });
         }
-        let base = Propagator::from_scenario(scenario)?;
+        let mut base = Propagator::from_scenario(scenario)?;
+        if let Some(distance_m) = config.deployment_distance_m {
+            check_value(
+                "--deployment-distance-m",
+                distance_m,
+                range::DEPLOYMENT_DISTANCE_M,
+            )?;
+            let radius = base.units().length_from_m(distance_m);
+            if radius >= base.escape_radius() {
+                return Err(MinVelocityError::Parameter {
+                    name: "--deployment-distance-m",
+                    value: format_number(distance_m),
+                    expected: format!(
+                        "inside the scenario's escape radius ({} m)",
+                        format_number(base.units().length_to_m(base.escape_radius()))
+                    ),
+                });
+            }
+            base = base.with_deployment_radius(radius)?;
+        }
         let span = base.units().time_from_h(config.window_h);
         let gravity = DimorphosGravityUncertainty::from_scenario(scenario)?;
         let mut inputs = gm_factor_inputs()?;

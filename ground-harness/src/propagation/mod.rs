@@ -332,6 +332,22 @@ impl Propagator {
         })
     }
 
+    /// The same propagator with the deployment distance `radius` from the
+    /// barycentre (dimensionless; positive and inside the escape radius, so
+    /// that a run reaches it before it escapes).
+    pub fn with_deployment_radius(&self, radius: f64) -> Result<Propagator, PropagationError> {
+        if !(radius.is_finite() && radius > 0.0 && radius < self.escape_radius) {
+            return Err(PropagationError::InitialState(format!(
+                "deployment distance {radius} must be positive and inside the escape radius {}",
+                self.escape_radius
+            )));
+        }
+        Ok(Propagator {
+            deployment_radius: radius,
+            ..self.clone()
+        })
+    }
+
     /// The equations of motion.
     pub fn dynamics(&self) -> &Cr3bp {
         &self.dynamics

@@ -588,15 +588,28 @@ fn plot_maps(
 ) -> Result<(), CliError> {
     let config = map.config();
     for (surface, boundary) in config.surfaces.iter().zip(boundaries) {
-        for (suffix, label, value) in [
+        type Value = fn(&CellResult) -> Option<f64>;
+        let mut figures: Vec<(&str, &str, Value, f64)> = vec![
+            ("", "full state", |c| Some(c.gamma.full), config.window_h),
             (
-                "",
-                "full state",
-                (|c: &CellResult| c.gamma.full) as fn(&CellResult) -> f64,
+                "_position",
+                "position",
+                |c| Some(c.gamma.position),
+                config.window_h,
             ),
-            ("_position", "position", |c: &CellResult| c.gamma.position),
-        ] {
-            let values = grid_of(map, cells, *surface, |c| value(c).max(GAMMA_FLOOR));
+        ];
+        if let Some(early_h) = config.early_time_h {
+            figures.push((
+                "_early",
+                "full state",
+                |c| c.gamma_early.map(|g| g.full),
+                early_h,
+            ));
+        }
+        for (suffix, label, value, at_h) in figures {
+            let values = grid_of(map, cells, *surface, |c| {
+                value(c).unwrap_or(0.0).max(GAMMA_FLOOR)
+            });
             let mut curves = Vec::new();
             if suffix.is_empty() {
                 let points: Vec<(f64, f64)> = config
@@ -639,7 +652,7 @@ fn plot_maps(
             let name = format!("gamma_{}{suffix}.png", surface_name(*surface));
             let title = format!(
                 "gamma~ ({label}) at {} h, {}: touchdown at ({}°, {}°), azimuth {}°",
-                config.window_h,
+                at_h,
                 surface_name(*surface),
                 config.latitude_deg,
                 config.longitude_deg,
@@ -689,27 +702,37 @@ fn plot_relation(
     if checks.is_empty() {
         return Ok(());
     }
-    let series: Vec<ErrorBarSeries> = SURFACE_MODELS
-        .iter()
-        .filter_map(|surface| {
+    let mut series = Vec::new();
+    for (index, surface) in SURFACE_MODELS.iter().enumerate() {
+        for nominal_settled in [true, false] {
             let points: Vec<(f64, f64, f64)> = checks
                 .iter()
                 .filter(|c| c.surface == *surface)
                 .filter_map(|c| {
                     let cell = cell_of(cells, c)?;
-                    Some((
-                        cell.gamma.full.max(GAMMA_FLOOR),
-                        c.settle_fraction(),
-                        c.settle_fraction_sigma(),
-                    ))
+                    ((cell.nominal_outcome == OutcomeKind::Settled) == nominal_settled).then(|| {
+                        (
+                            cell.gamma.full.max(GAMMA_FLOOR),
+                            c.settle_fraction(),
+                            c.settle_fraction_sigma(),
+                        )
+                    })
                 })
                 .collect();
-            (!points.is_empty()).then(|| ErrorBarSeries {
-                label: surface_name(*surface).into(),
-                points,
-            })
-        })
-        .collect();
+            if !points.is_empty() {
+                series.push(ErrorBarSeries {
+                    label: if nominal_settled {
+                        surface_name(*surface).to_string()
+                    } else {
+                        format!("{}, nominal trajectory not settled", surface_name(*surface))
+                    },
+                    points,
+                    hollow: !nominal_settled,
+                    colour_index: index,
+                });
+            }
+        }
+    }
     report.figure("gamma_settle_relation.png", |path| {
         error_bar_plot(
             &Figure::new(

@@ -82,6 +82,10 @@ pub struct MinVelocityArgs {
     /// Highest speed searched (cm/s).
     #[arg(long, default_value_t = DEFAULT_MAX_SPEED_CM_S, allow_negative_numbers = true)]
     pub max_speed_cm_s: f64,
+    /// Deployment distance from the barycentre (m; default the scenario's,
+    /// 2000 m).
+    #[arg(long, allow_negative_numbers = true)]
+    pub deployment_distance_m: Option<f64>,
     /// Backward window (h): the deployment distance must be reached within it.
     #[arg(long, default_value_t = 12.0, allow_negative_numbers = true)]
     pub hours: f64,
@@ -310,6 +314,7 @@ pub fn run(args: MinVelocityArgs) -> Result<(), CliError> {
             ranges::TOUCHDOWN_SPEED_CM_S,
         )?,
         set_level: (!args.nominal_only).then_some(args.level),
+        deployment_distance_m: args.deployment_distance_m,
     };
     let plans = plans(&args)?;
     let analysis = MinVelocity::new(&scenario, config).map_err(velocity_error)?;
@@ -726,6 +731,12 @@ fn summary(analysis: &MinVelocity, runs: &[MapRun], threads: usize, report: &Rep
             ground_harness::analyses::min_velocity::SWEEP_STEPS,
             flipped.len()
         ));
+        if flipped.len() > 20 {
+            md.bullet(format!(
+                "  the first 20 are listed; every one is flagged in {}.csv (nominal_multiple_flips)",
+                run.name()
+            ));
+        }
         for r in flipped.iter().take(20) {
             md.bullet(format!(
                 "  {}: reported {} cm/s = the lowest speed above which every swept speed suffices; the lowest swept speed that suffices is {} cm/s",

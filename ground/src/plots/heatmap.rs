@@ -392,6 +392,10 @@ pub struct ErrorBarSeries {
     pub label: String,
     /// Points with their 1σ vertical error.
     pub points: Vec<(f64, f64, f64)>,
+    /// Draw open circles (a second kind of point of the same colour).
+    pub hollow: bool,
+    /// Palette index of the colour (Tableau 10).
+    pub colour_index: usize,
 }
 
 /// Points with vertical error bars on a logarithmic x axis and a linear y
@@ -489,7 +493,7 @@ where
         )))?;
         chart.draw_series(std::iter::once(Text::new(
             label.clone(),
-            (*x, 1.0),
+            (*x, 0.5),
             ("sans-serif", LABEL_FONT_PX)
                 .into_font()
                 .color(&grey)
