@@ -20,7 +20,7 @@ cargo build --release --target "$target" -p fsw-core --bin size_probe --features
 
 sysroot=$(rustc --print sysroot)
 llvm_size=$(find "$sysroot" -name llvm-size -type f | head -n 1)
-probe=target/$target/release/size_probe
+probe=${CARGO_TARGET_DIR:-target}/$target/release/size_probe
 
 echo
 echo "== flight core linked into a minimal image ($probe)"
