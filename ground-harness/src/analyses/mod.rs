@@ -16,6 +16,7 @@
 //!   distance, nominal and over uncertain dynamics, over the surface or
 //!   the incoming direction.
 
+pub mod design;
 pub mod gamma_map;
 pub mod min_velocity;
 pub mod nci_accuracy;
