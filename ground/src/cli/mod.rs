@@ -7,6 +7,7 @@
 
 mod args;
 mod bench;
+mod design;
 mod figures;
 mod gamma_map;
 mod min_velocity;
@@ -63,6 +64,10 @@ pub enum Command {
     /// over uncertain GMs and Dimorphos' gravity: maps over the surface and
     /// over the incoming direction, with single-flip and forward checks.
     MinVelocity(min_velocity::MinVelocityArgs),
+    /// Landing-trajectory design: the point design by backward shooting
+    /// from the target (design.json).
+    #[command(subcommand)]
+    Design(design::DesignCommand),
 }
 
 /// Parse the command line and run; errors go to stderr with exit code 1,
@@ -104,6 +109,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Nci(command) => nci::run(command),
         Command::GammaMap(args) => gamma_map::run(args),
         Command::MinVelocity(args) => min_velocity::run(args),
+        Command::Design(command) => design::run(command),
     }
 }
 

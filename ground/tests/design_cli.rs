@@ -1,0 +1,71 @@
+//! `ground design point` end to end: the design file, a touchdown at the
+//! crater, both solvers compared, and invalid flags reported by name.
+
+test_support::binary_test_helpers!(ground, "CARGO_BIN_EXE_ground", "ground-design-cli");
+
+#[test]
+fn the_point_design_writes_a_design_file_that_lands_at_the_crater() {
+    let out = scratch("point");
+    let output = ground(&[
+        "design",
+        "point",
+        "--max-braking-time-h",
+        "1.5",
+        "--max-braking-lead-h",
+        "0.5",
+        "--compare-solvers",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    test_support::assert_files(&out, &["design.json", "summary.md"]);
+    let design: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("design.json")).unwrap()).unwrap();
+    assert_eq!(design["format"], "ground-design");
+    assert_eq!(design["version"], 1);
+    assert_eq!(design["kind"], "point");
+    let miss = design["predicted"]["miss_distance_m"].as_f64().unwrap();
+    assert!(miss < 1.0, "miss {miss} m");
+    let speed = design["predicted"]["touchdown"]["speed_cm_s"]
+        .as_f64()
+        .unwrap();
+    assert!(speed <= 10.0 + 1e-6, "touchdown speed {speed} cm/s");
+    let braking_time = design["decision"]["braking_time_h"].as_f64().unwrap();
+    assert!((0.5..=1.5).contains(&braking_time), "{braking_time} h");
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("| slsqp") && summary.contains("| cobyla"),
+        "{summary}"
+    );
+}
+
+#[test]
+fn invalid_flags_are_reported_by_name() {
+    for (flag, value) in [
+        ("--max-speed-cm-s", "-1"),
+        ("--max-impact-angle-deg", "95"),
+        ("--latitude-deg", "91"),
+        ("--deployment-distance-m", "100"),
+        ("--min-braking-lead-h", "0"),
+        ("--hours", "nan"),
+    ] {
+        let out = scratch("bad");
+        let output = ground(&[
+            "design",
+            "point",
+            flag,
+            value,
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!output.status.success(), "{flag} {value} accepted");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(flag), "{flag} {value}: {stderr}");
+    }
+}
