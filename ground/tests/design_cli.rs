@@ -69,3 +69,99 @@ fn invalid_flags_are_reported_by_name() {
         assert!(stderr.contains(flag), "{flag} {value}: {stderr}");
     }
 }
+
+#[test]
+fn point_robust_and_validate_chain_through_their_design_files() {
+    let root = scratch("chain");
+    let (point, robust, validate) = (
+        root.join("point"),
+        root.join("robust"),
+        root.join("validate"),
+    );
+    let run = |args: &[&str]| {
+        let output = ground(args);
+        assert!(
+            output.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    };
+    run(&[
+        "design",
+        "point",
+        "--max-braking-time-h",
+        "1.5",
+        "--max-braking-lead-h",
+        "0.5",
+        "--quiet",
+        "--out",
+        point.to_str().unwrap(),
+    ]);
+    let point_file = point.join("design.json");
+    run(&[
+        "design",
+        "robust",
+        "--point",
+        point_file.to_str().unwrap(),
+        "--segment1-level",
+        "1",
+        "--segment2-level",
+        "1",
+        "--samples",
+        "64",
+        "--max-evaluations",
+        "20",
+        "--quiet",
+        "--out",
+        robust.to_str().unwrap(),
+    ]);
+    let robust_file = robust.join("design.json");
+    let design: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&robust_file).unwrap()).unwrap();
+    assert_eq!(design["kind"], "robust");
+    // 20 solver calls, each with at most 7 finite differences, plus the
+    // final evaluation.
+    let evaluations = design["solver"]["evaluations"].as_u64().unwrap();
+    assert!((1..=20 * 8 + 1).contains(&evaluations), "{evaluations}");
+    let designs = format!("{},{}", point_file.display(), robust_file.display());
+    for threads in ["1", "2"] {
+        run(&[
+            "design",
+            "validate",
+            "--designs",
+            &designs,
+            "--samples",
+            "30",
+            "--threads",
+            threads,
+            "--quiet",
+            "--out",
+            validate.join(threads).to_str().unwrap(),
+        ]);
+    }
+    let one = std::fs::read_to_string(validate.join("1").join("validation.csv")).unwrap();
+    let two = std::fs::read_to_string(validate.join("2").join("validation.csv")).unwrap();
+    assert_eq!(one, two, "validation depends on the thread count");
+    // A header and one row per design and surface model.
+    assert_eq!(one.lines().count(), 1 + 2 * 3, "{one}");
+    assert!(
+        one.lines().nth(1).unwrap().starts_with("point,smooth,30,"),
+        "{one}"
+    );
+    // A design file of another scenario is refused by name.
+    let output = ground(&[
+        "design",
+        "validate",
+        "--designs",
+        point_file.to_str().unwrap(),
+        "--scenario",
+        "literature",
+        "--samples",
+        "5",
+        "--quiet",
+        "--out",
+        validate.join("x").to_str().unwrap(),
+    ]);
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--scenario"));
+}

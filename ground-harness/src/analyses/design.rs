@@ -30,6 +30,7 @@
 pub mod point;
 pub mod robust;
 pub mod solver;
+pub mod validate;
 
 use crate::contact::OutcomeKind;
 use crate::propagation::{ImpactMode, PropagationError, Propagator, Request};

@@ -193,3 +193,24 @@ pub fn propagator(scenario: &Scenario, contact: &ContactArgs) -> Result<Propagat
     let base = Propagator::from_scenario(scenario)?;
     Ok(base.with_contact(contact.parameters(scenario)?)?)
 }
+
+/// A progress bar on stderr (hidden with `quiet` or when stderr is not a
+/// terminal): elapsed time, bar, count, `message`, ETA.
+pub fn progress_bar(
+    quiet: bool,
+    length: u64,
+    message: impl Into<std::borrow::Cow<'static, str>>,
+) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(length);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{wide_bar}] {pos}/{len} {msg}  ETA {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(message);
+    bar
+}

@@ -3,12 +3,20 @@
 //! baseline of the robust design and its initial guess.
 
 use super::CliError;
-use super::args::check_flag;
+use super::args::thread_pool;
+use super::args::{argument, check_flag};
 use super::scenario::ScenarioArgs;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::design::point::{PointDesign, PointDesignConfig, point_design};
+use ground_harness::analyses::design::robust::{
+    CONSTRAINT_NAMES, RobustConfig, UncertaintyModel, robust_design,
+};
 use ground_harness::analyses::design::solver::{Solver, SolverSettings};
-use ground_harness::analyses::design::{DesignError, DesignProblem};
+use ground_harness::analyses::design::validate::{
+    MeanSigma, Validation, ValidationConfig, ValidationStatistics, statistics,
+};
+use ground_harness::analyses::design::{DecisionVector, DesignError, DesignProblem};
+use ground_harness::analyses::gamma_map::{SURFACE_MODELS, surface_name};
 use ground_harness::valid_range::inputs as ranges;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -22,6 +30,125 @@ pub enum DesignCommand {
     /// The point design: nominal trajectory, no uncertainty, minimum total
     /// Δv, by single shooting backwards from the target (design.json).
     Point(PointArgs),
+    /// The robust design from a point design: NCI over the manoeuvre and
+    /// deployment errors inside the NLP (design.json).
+    Robust(RobustArgs),
+    /// Monte Carlo validation of design files with the true dynamics,
+    /// bounces and settling on each surface model (validation.md/.csv/.json).
+    Validate(ValidateArgs),
+}
+
+/// The uncertainty flags shared by `robust` and `validate`.
+#[derive(Debug, clap::Args)]
+pub struct UncertaintyArgs {
+    /// Deployment position error per synodic axis, 3σ (m).
+    #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
+    pub position_3sigma_m: f64,
+    /// Δv magnitude error of both manoeuvres, 3σ (%).
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
+    pub magnitude_3sigma_percent: f64,
+    /// Δv pointing error of both manoeuvres, 3σ per tilt axis (deg).
+    #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
+    pub pointing_3sigma_deg: f64,
+}
+
+impl UncertaintyArgs {
+    fn model(&self) -> Result<UncertaintyModel, CliError> {
+        Ok(UncertaintyModel {
+            position_3sigma_m: check_flag(
+                "--position-3sigma-m",
+                self.position_3sigma_m,
+                ranges::POSITION_SIGMA_M,
+            )?,
+            magnitude_3sigma_percent: check_flag(
+                "--magnitude-3sigma-percent",
+                self.magnitude_3sigma_percent,
+                ranges::STOKES_PERCENT,
+            )?,
+            pointing_3sigma_deg: check_flag(
+                "--pointing-3sigma-deg",
+                self.pointing_3sigma_deg,
+                ranges::IMPACT_ANGLE_DEG,
+            )?,
+        })
+    }
+}
+
+/// Arguments of `ground design robust`.
+#[derive(Debug, clap::Args)]
+pub struct RobustArgs {
+    /// Scenario (must be the point design's).
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// The point design file (from `ground design point`): the start.
+    #[arg(long)]
+    pub point: PathBuf,
+    /// The uncertainties.
+    #[command(flatten)]
+    pub uncertainty: UncertaintyArgs,
+    /// Sparse-grid level of segment 1 (6 inputs: 13, 85, 389 nodes).
+    #[arg(long, default_value_t = 2)]
+    pub segment1_level: usize,
+    /// Sparse-grid level of segment 2 (9 inputs: 19, 181, 1177 nodes).
+    #[arg(long, default_value_t = 2)]
+    pub segment2_level: usize,
+    /// Size of the Sobol' set of the landing statistics.
+    #[arg(long, default_value_t = 4096)]
+    pub samples: u32,
+    /// Limit of |E[r_land] − r_target| (m).
+    #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
+    pub max_miss_m: f64,
+    /// Limit of E[|v_land|] (cm/s).
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    pub max_mean_speed_cm_s: f64,
+    /// Limit of E[θ_land] (deg).
+    #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
+    pub max_mean_impact_angle_deg: f64,
+    /// NLP solver.
+    #[arg(long, value_enum, default_value = "slsqp")]
+    pub solver: SolverArg,
+    /// Most function calls of the solver (SLSQP adds 7 finite-difference
+    /// evaluations of the chain to each gradient call).
+    #[arg(long, default_value_t = 2000)]
+    pub max_evaluations: usize,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory (default out/design-robust).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No per-iteration progress.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `ground design validate`.
+#[derive(Debug, clap::Args)]
+pub struct ValidateArgs {
+    /// Scenario (must be the designs').
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Design files, comma-separated (e.g. the point and the robust design).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub designs: Vec<PathBuf>,
+    /// The uncertainties.
+    #[command(flatten)]
+    pub uncertainty: UncertaintyArgs,
+    /// Samples per design and surface model.
+    #[arg(long, default_value_t = 10_000)]
+    pub samples: u64,
+    /// Run seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output directory (default out/design-validate).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// The NLP solver on the command line.
@@ -110,6 +237,8 @@ fn design_error(error: DesignError) -> CliError {
 pub fn run(command: DesignCommand) -> Result<(), CliError> {
     match command {
         DesignCommand::Point(args) => run_point(args),
+        DesignCommand::Robust(args) => run_robust(args),
+        DesignCommand::Validate(args) => run_validate(args),
     }
 }
 
@@ -191,6 +320,7 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
             "distance_m": problem.deployment_distance_m(),
             "frame": "synodic; the station at rest; angles: azimuth in x-y from +x towards +y, elevation towards +z",
         },
+        "window_h": window_h,
         "uncertainty": serde_json::Value::Null,
         "config": config,
         "solver": design.report,
@@ -219,20 +349,13 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
     ));
     let mut table = Table::new(&[("variable", Align::Left), ("value", Align::Right)]);
     let u = &design.decision;
-    for (name, value) in [
-        ("deployment Δv (cm/s)", u.deployment.magnitude_cm_s),
-        ("deployment azimuth (deg)", u.deployment.azimuth_deg),
-        ("deployment elevation (deg)", u.deployment.elevation_deg),
-        ("braking Δv (cm/s)", u.braking.magnitude_cm_s),
-        ("braking azimuth (deg)", u.braking.azimuth_deg),
-        ("braking elevation (deg)", u.braking.elevation_deg),
-        ("braking time t_Δv (h)", u.braking_time_h),
-        ("total Δv (cm/s)", u.total_delta_v_cm_s()),
+    let touchdown_rows = [
         ("touchdown time (h)", design.touchdown.time_h),
         ("touchdown speed (cm/s)", design.touchdown.speed_cm_s),
         ("impact angle (deg)", design.touchdown.impact_angle_deg),
         ("miss distance, forward flight (m)", design.miss_distance_m),
-    ] {
+    ];
+    for (name, value) in decision_values(u).into_iter().chain(touchdown_rows) {
         let text = if name.starts_with("miss") {
             format!("{value:.3e}")
         } else {
@@ -264,5 +387,433 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
     md.line(format!(
         "An evaluation is one backward shooting (two backward arcs and a Newton solve of about 4 propagations per iteration). Wall time of the first: {wall_time_s:.1} s."
     ));
+    report.finish(&md.finish())
+}
+
+/// A design file read back: its kind, decision vector, target and
+/// deployment distance, and the scenario it was made in.
+struct DesignFile {
+    path: PathBuf,
+    kind: String,
+    decision: DecisionVector,
+    latitude_deg: f64,
+    longitude_deg: f64,
+    deployment_distance_m: f64,
+    window_h: f64,
+    scenario: serde_json::Value,
+}
+
+fn read_design(path: &std::path::Path) -> Result<DesignFile, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |what: &str| CliError::Other(format!("{}: {what}", path.display()));
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(&format!("not JSON: {e}")))?;
+    if value["format"] != "ground-design" {
+        return Err(bad("not a design file (format is not \"ground-design\")"));
+    }
+    if value["version"] != DESIGN_FILE_VERSION {
+        return Err(bad(&format!(
+            "design file version {} (this ground reads {DESIGN_FILE_VERSION})",
+            value["version"]
+        )));
+    }
+    let decision: DecisionVector = serde_json::from_value(value["decision"].clone())
+        .map_err(|e| bad(&format!("decision: {e}")))?;
+    let number = |pointer: &str| {
+        value
+            .pointer(pointer)
+            .and_then(serde_json::Value::as_f64)
+            .ok_or_else(|| bad(&format!("{pointer} missing or not a number")))
+    };
+    Ok(DesignFile {
+        path: path.to_path_buf(),
+        kind: value["kind"].as_str().unwrap_or("?").to_string(),
+        decision,
+        latitude_deg: number("/target/latitude_deg")?,
+        longitude_deg: number("/target/longitude_deg")?,
+        deployment_distance_m: number("/deployment/distance_m")?,
+        window_h: number("/window_h").unwrap_or(12.0),
+        scenario: value["scenario"].clone(),
+    })
+}
+
+/// The problem of a design file, checked against the scenario in use.
+fn problem_of(
+    design: &DesignFile,
+    scenario: &ground_harness::scenario::Scenario,
+) -> Result<DesignProblem, CliError> {
+    if serde_json::to_value(scenario).ok().as_ref() != Some(&design.scenario) {
+        return Err(CliError::Argument(format!(
+            "--scenario: {} was designed in another scenario (compare its \"scenario\" with `ground scenario show`)",
+            design.path.display()
+        )));
+    }
+    DesignProblem::new(
+        scenario,
+        Some(design.deployment_distance_m),
+        design.latitude_deg,
+        design.longitude_deg,
+        design.window_h,
+    )
+    .map_err(design_error)
+}
+
+/// The decision vector's variables with their names and units, and the
+/// total Δv.
+fn decision_values(u: &DecisionVector) -> [(&'static str, f64); 8] {
+    [
+        ("deployment Δv (cm/s)", u.deployment.magnitude_cm_s),
+        ("deployment azimuth (deg)", u.deployment.azimuth_deg),
+        ("deployment elevation (deg)", u.deployment.elevation_deg),
+        ("braking Δv (cm/s)", u.braking.magnitude_cm_s),
+        ("braking azimuth (deg)", u.braking.azimuth_deg),
+        ("braking elevation (deg)", u.braking.elevation_deg),
+        ("braking time t_Δv (h)", u.braking_time_h),
+        ("total Δv (cm/s)", u.total_delta_v_cm_s()),
+    ]
+}
+
+fn decision_rows(table: &mut Table, u: &DecisionVector) {
+    for (name, value) in decision_values(u) {
+        table.row([name.to_string(), format!("{value:.4}")]);
+    }
+}
+
+fn run_robust(args: RobustArgs) -> Result<(), CliError> {
+    let scenario = args.scenario.load()?;
+    let point = read_design(&args.point)?;
+    let problem = problem_of(&point, &scenario)?;
+    if args.samples == 0 {
+        return Err(argument("--samples", 0, "at least 1"));
+    }
+    for (flag, level) in [
+        ("--segment1-level", args.segment1_level),
+        ("--segment2-level", args.segment2_level),
+    ] {
+        if level > 4 {
+            return Err(argument(flag, level, "a sparse-grid level in 0..=4"));
+        }
+    }
+    let config = RobustConfig {
+        uncertainty: args.uncertainty.model()?,
+        segment1_level: args.segment1_level,
+        segment2_level: args.segment2_level,
+        samples: args.samples,
+        max_miss_m: check_flag("--max-miss-m", args.max_miss_m, ranges::POSITION_SIGMA_M)?,
+        max_mean_speed_cm_s: check_flag(
+            "--max-mean-speed-cm-s",
+            args.max_mean_speed_cm_s,
+            ranges::TOUCHDOWN_SPEED_CM_S,
+        )?,
+        max_mean_impact_angle_deg: check_flag(
+            "--max-mean-impact-angle-deg",
+            args.max_mean_impact_angle_deg,
+            ranges::IMPACT_ANGLE_DEG,
+        )?,
+        solver: SolverSettings {
+            solver: args.solver.into(),
+            max_evaluations: args.max_evaluations.max(1),
+            ..SolverSettings::default()
+        },
+    };
+    let pool = thread_pool(args.threads)?;
+    let mut report = Report::new(args.out.as_deref(), "design-robust")?;
+    let started = Instant::now();
+    let quiet = args.quiet;
+    let design = pool
+        .install(|| {
+            robust_design(&problem, &config, &point.decision, &|it| {
+                if !quiet {
+                    eprintln!(
+                        "design robust iteration {:>3}: max σ_r {:.3} m, violation {:.3e}, step {:.3e}, {} evaluations",
+                        it.iteration, it.objective, it.max_violation, it.step, it.evaluations
+                    );
+                }
+            })
+        })
+        .map_err(design_error)?;
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let document = serde_json::json!({
+        "format": "ground-design",
+        "version": DESIGN_FILE_VERSION,
+        "kind": "robust",
+        "scenario": serde_json::to_value(&scenario).unwrap_or(serde_json::Value::Null),
+        "target": {
+            "latitude_deg": point.latitude_deg,
+            "longitude_deg": point.longitude_deg,
+            "position_m": problem.target_position_m(),
+        },
+        "deployment": {
+            "distance_m": problem.deployment_distance_m(),
+            "frame": "synodic; the station at rest; angles: azimuth in x-y from +x towards +y, elevation towards +z",
+        },
+        "window_h": point.window_h,
+        "start": args.point.display().to_string(),
+        "uncertainty": config.uncertainty,
+        "config": config,
+        "solver": design.report,
+        "gradient_check": design.gradient_check,
+        "decision": design.decision,
+        "total_delta_v_cm_s": design.decision.total_delta_v_cm_s(),
+        "predicted": {
+            "statistics": design.chain.statistics,
+            "failed_nodes": design.chain.failed_nodes,
+            "nodes": design.chain.nodes,
+            "braking_box": design.chain.braking_box,
+        },
+        "predicted_at_start": {
+            "statistics": design.start_chain.statistics,
+            "failed_nodes": design.start_chain.failed_nodes,
+        },
+        "nominal_flight": format!("{:?}", design.nominal),
+        "wall_time_s": wall_time_s,
+    });
+    report.json("design.json", &document)?;
+    let mut md = Markdown::new();
+    md.title("Robust design");
+    md.line(format!(
+        "NCI in the transcription: segment 1 level {} ({} nodes), segment 2 level {} ({} nodes), {} Sobol' samples; {} iterations, {} chain evaluations, status {}, {:.1} s.",
+        config.segment1_level,
+        design.chain.nodes.0,
+        config.segment2_level,
+        design.chain.nodes.1,
+        config.samples,
+        design.report.iterations,
+        design.report.evaluations,
+        design.report.status,
+        wall_time_s
+    ));
+    let mut table = Table::new(&[("variable", Align::Left), ("value", Align::Right)]);
+    decision_rows(&mut table, &design.decision);
+    md.table(&table);
+    md.heading("Predicted landing statistics (surrogate chain)");
+    let mut stats = Table::new(&[
+        ("", Align::Left),
+        ("start (point design)", Align::Right),
+        ("robust design", Align::Right),
+    ]);
+    let (a, b) = (&design.start_chain.statistics, &design.chain.statistics);
+    for (name, x, y) in [
+        (
+            "max σ_r (m)",
+            a.largest_position_sigma_m(),
+            b.largest_position_sigma_m(),
+        ),
+        (
+            "‖E[r] − r_target‖ (m)",
+            a.miss_distance_m,
+            b.miss_distance_m,
+        ),
+        ("E[‖v‖] (cm/s)", a.speed_cm_s.0, b.speed_cm_s.0),
+        ("E[θ] (deg)", a.impact_angle_deg.0, b.impact_angle_deg.0),
+        (
+            "predicted touchdown fraction",
+            a.landed_fraction,
+            b.landed_fraction,
+        ),
+        (
+            "failed nodes",
+            design.start_chain.failed_nodes as f64,
+            design.chain.failed_nodes as f64,
+        ),
+    ] {
+        stats.row([name.to_string(), format!("{x:.4}"), format!("{y:.4}")]);
+    }
+    md.table(&stats);
+    md.line(format!(
+        "Constraints ({}): violation {:.4} at the end. Gradient check at the start (forward against central differences): worst relative difference {:.3e}.",
+        CONSTRAINT_NAMES.join(", "),
+        design.report.max_violation,
+        design.gradient_check.worst_relative_difference
+    ));
+    report.finish(&md.finish())
+}
+
+fn mean_sigma(value: Option<MeanSigma>) -> String {
+    value.map_or("–".into(), |v| format!("{:.3} ± {:.3}", v.mean, v.sigma))
+}
+
+fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
+    let scenario = args.scenario.load()?;
+    if args.samples == 0 {
+        return Err(argument("--samples", 0, "at least 1"));
+    }
+    let designs: Vec<DesignFile> = args
+        .designs
+        .iter()
+        .map(|p| read_design(p))
+        .collect::<Result<_, _>>()?;
+    let config = ValidationConfig {
+        uncertainty: args.uncertainty.model()?,
+        samples: args.samples,
+        seed: args.seed,
+    };
+    let pool = thread_pool(args.threads)?;
+    let mut report = Report::new(args.out.as_deref(), "design-validate")?;
+    let mut results: Vec<(usize, tables::SurfaceModel, ValidationStatistics, Vec<_>)> = Vec::new();
+    let started = Instant::now();
+    for (index, design) in designs.iter().enumerate() {
+        let problem = problem_of(design, &scenario)?;
+        let validation = Validation::new(&problem, &scenario).map_err(design_error)?;
+        for surface in SURFACE_MODELS {
+            let bar = super::args::progress_bar(
+                args.quiet,
+                config.samples,
+                format!("{} {}", design.kind, surface_name(surface)),
+            );
+            let samples = pool
+                .install(|| validation.run(&design.decision, &config, surface, &|| bar.inc(1)))
+                .map_err(design_error)?;
+            bar.finish_and_clear();
+            let stats = statistics(&problem, &samples);
+            results.push((index, surface, stats, samples));
+        }
+    }
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let label = |index: usize| {
+        format!(
+            "{} ({})",
+            designs[index].kind,
+            designs[index].path.display()
+        )
+    };
+    let mut md = Markdown::new();
+    md.title("Design validation by Monte Carlo");
+    md.line(format!(
+        "{} samples per design and surface model, true dynamics with bounces, friction and settling, restitution over the scenario's range; deployment position 3σ {} m per axis, Δv magnitude 3σ {} %, pointing 3σ {}° per axis (truncated at 3σ); seed {}; {:.1} s.",
+        config.samples,
+        config.uncertainty.position_3sigma_m,
+        config.uncertainty.magnitude_3sigma_percent,
+        config.uncertainty.pointing_3sigma_deg,
+        config.seed,
+        wall_time_s
+    ));
+    md.heading("Designs");
+    let mut columns = vec![("variable", Align::Left)];
+    let names: Vec<String> = (0..designs.len()).map(label).collect();
+    for name in &names {
+        columns.push((name.as_str(), Align::Right));
+    }
+    let mut table = Table::new(&columns);
+    for (row, (name, _)) in decision_values(&designs[0].decision).iter().enumerate() {
+        let mut cells = vec![name.to_string()];
+        cells.extend(
+            designs
+                .iter()
+                .map(|d| format!("{:.4}", decision_values(&d.decision)[row].1)),
+        );
+        table.row(cells);
+    }
+    md.table(&table);
+    md.heading("Landing statistics");
+    let mut table = Table::new(&[
+        ("design", Align::Left),
+        ("surface", Align::Left),
+        ("touched down", Align::Right),
+        ("settled", Align::Right),
+        ("before braking", Align::Right),
+        ("latitude (deg)", Align::Right),
+        ("longitude (deg)", Align::Right),
+        ("impact angle (deg)", Align::Right),
+        ("touchdown speed (cm/s)", Align::Right),
+        ("3σ footprint (m)", Align::Right),
+        ("mean miss (m)", Align::Right),
+    ]);
+    let fraction = |f: &ground_harness::analyses::design::validate::Fraction| {
+        format!("{:.2} ± {:.2} %", 100.0 * f.fraction, 100.0 * f.sigma)
+    };
+    for (index, surface, stats, _) in &results {
+        table.row([
+            designs[*index].kind.clone(),
+            surface_name(*surface).to_string(),
+            fraction(&stats.touched_down),
+            fraction(&stats.settled),
+            fraction(&stats.before_braking),
+            mean_sigma(stats.latitude_deg),
+            mean_sigma(stats.longitude_deg),
+            mean_sigma(stats.impact_angle_deg),
+            mean_sigma(stats.speed_cm_s),
+            stats
+                .footprint_3sigma_m
+                .map_or("–".into(), |(a, b)| format!("{a:.1} × {b:.1}")),
+            stats.mean_miss_m.map_or("–".into(), |m| format!("{m:.1}")),
+        ]);
+    }
+    md.table(&table);
+    md.line("Touched down: a first touchdown on Dimorphos within the window (not escaped, not on Didymos, not in flight); settled: at rest on Dimorphos at the end. Fractions ± binomial 1σ. Latitude, longitude (circular), angle and speed at the first touchdown, mean ± 1σ; footprint: 3σ semi-axes of the first touchdowns in the target's tangent plane; mean miss: |mean touchdown − target|.");
+    let json: Vec<serde_json::Value> = results
+        .iter()
+        .map(|(index, surface, stats, _)| {
+            serde_json::json!({
+                "design": designs[*index].path.display().to_string(),
+                "kind": designs[*index].kind,
+                "decision": designs[*index].decision,
+                "surface": surface_name(*surface),
+                "statistics": stats,
+            })
+        })
+        .collect();
+    report.json("validation.json", &json)?;
+    report.csv(
+        "validation.csv",
+        [
+            "design",
+            "surface",
+            "samples",
+            "touched_down",
+            "touched_down_sigma",
+            "settled",
+            "settled_sigma",
+            "before_braking",
+            "latitude_mean_deg",
+            "latitude_sigma_deg",
+            "longitude_mean_deg",
+            "longitude_sigma_deg",
+            "impact_angle_mean_deg",
+            "impact_angle_sigma_deg",
+            "speed_mean_cm_s",
+            "speed_sigma_cm_s",
+            "footprint_major_3sigma_m",
+            "footprint_minor_3sigma_m",
+            "mean_miss_m",
+        ],
+        results.iter().map(|(index, surface, s, _)| {
+            let ms = |v: Option<MeanSigma>| {
+                v.map_or([String::new(), String::new()], |v| {
+                    [v.mean.to_string(), v.sigma.to_string()]
+                })
+            };
+            let mut row = vec![
+                designs[*index].kind.clone(),
+                surface_name(*surface).to_string(),
+                s.samples.to_string(),
+                s.touched_down.fraction.to_string(),
+                s.touched_down.sigma.to_string(),
+                s.settled.fraction.to_string(),
+                s.settled.sigma.to_string(),
+                s.before_braking.fraction.to_string(),
+            ];
+            for v in [
+                s.latitude_deg,
+                s.longitude_deg,
+                s.impact_angle_deg,
+                s.speed_cm_s,
+            ] {
+                row.extend(ms(v));
+            }
+            let (major, minor) = s
+                .footprint_3sigma_m
+                .map_or((String::new(), String::new()), |(a, b)| {
+                    (a.to_string(), b.to_string())
+                });
+            row.push(major);
+            row.push(minor);
+            row.push(s.mean_miss_m.map_or(String::new(), |m| m.to_string()));
+            row
+        }),
+    )?;
     report.finish(&md.finish())
 }

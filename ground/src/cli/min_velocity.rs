@@ -3,7 +3,7 @@
 //! Dimorphos' surface and, at one site, over the incoming direction.
 
 use super::CliError;
-use super::args::{argument, check_flag, ranges, thread_pool};
+use super::args::{argument, check_flag, progress_bar, ranges, thread_pool};
 use super::scenario::ScenarioArgs;
 use crate::plots::{ColourScale, Figure, HeatMap, HeatMapOptions, MapMarker, heat_map};
 use crate::report::{Align, Markdown, Report, Table};
@@ -13,8 +13,6 @@ use ground_harness::analyses::min_velocity::{
     SpeedResult, Touchdown, TouchdownResult,
 };
 use ground_harness::propagation::LandingCondition;
-use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -249,20 +247,6 @@ fn plans(args: &MinVelocityArgs) -> Result<Vec<MapPlan>, CliError> {
         }
     }
     Ok(plans)
-}
-
-fn progress_bar(quiet: bool, length: u64, message: &'static str) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(length);
-    if let Ok(style) =
-        ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} {msg}  ETA {eta}")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message(message);
-    bar
 }
 
 /// A computed map.

@@ -37,12 +37,18 @@
 //! Objective: √(max diag Σ_r) (m), the largest landing-position standard
 //! deviation (minimising it minimises max diag Σ_r). Constraints (≤ 0):
 //! |E[r] − r_target| − the miss limit, E[|v|] − the speed limit,
-//! E[θ] − the angle limit, and the **failed-node constraint**: the number of
-//! grid nodes that touch down before braking or, after braking, do not
-//! touch down on Dimorphos (crash on Didymos, escape, still in flight),
-//! minus ½. A design is feasible only if every node lands, so samples
-//! that miss are never silently dropped; the Monte Carlo validation counts
-//! the real misses.
+//! E[θ] − the angle limit.
+//!
+//! **Misses count against the design through the statistics**, never by
+//! dropping samples: a segment-2 node that does not touch down (it
+//! passes Dimorphos, crashes on Didymos, escapes) takes as its value the
+//! recorded state of closest approach to Dimorphos' surface, which joins
+//! the touchdown state continuously at a graze and lies away from the
+//! landing region otherwise; samples predicted there enlarge Σ_r and move
+//! E[r], so the objective and the miss constraint see them. The predicted
+//! touchdown fraction (samples whose predicted point is on the surface)
+//! and the number of failed nodes (touching down before braking, or not
+//! after it) are reported beside the design.
 //!
 //! The ξ-nodes are fixed in the unit box; a change of u moves only the
 //! nominal trajectory and the segment-2 box it implies (a continuous
@@ -199,7 +205,15 @@ pub struct LandingStatistics {
     pub speed_cm_s: (f64, f64),
     /// Mean and standard deviation of the impact angle (deg).
     pub impact_angle_deg: (f64, f64),
+    /// Fraction of the samples whose predicted point is on the surface
+    /// (E ≤ [`LANDED_SURFACE_FUNCTION`]): the predicted touchdown fraction.
+    pub landed_fraction: f64,
 }
+
+/// A predicted point counts as a touchdown when Dimorphos' surface
+/// function E = Σ x_i²/a_i² is at most this (1 on the surface; 1.1 is
+/// about 4 m above it): a missed node's closest approach lies above.
+pub const LANDED_SURFACE_FUNCTION: f64 = 1.1;
 
 impl LandingStatistics {
     /// √(max diag Σ_r) (m).
@@ -229,6 +243,32 @@ pub struct ChainEvaluation {
     /// Segment 2's surrogate (state at t_Δv, braking errors → touchdown
     /// position (m) and velocity (cm/s)).
     pub segment2: ChebyshevSurrogate,
+}
+
+/// Sampling interval of a missed node's trajectory for its closest
+/// approach (s).
+const CLOSEST_APPROACH_INTERVAL_S: f64 = 20.0;
+
+/// The recorded state of `run` closest to Dimorphos' surface (smallest
+/// surface function E).
+fn closest_approach(
+    propagator: &crate::propagation::Propagator,
+    run: &crate::propagation::Trajectory,
+) -> [f64; 6] {
+    let surface = propagator.dimorphos().surface();
+    let height = |y: &[f64; 6]| {
+        surface.surface_function(
+            propagator
+                .dynamics()
+                .secondary_body_position([y[0], y[1], y[2]]),
+        )
+    };
+    run.samples
+        .iter()
+        .map(|s| s.state)
+        .chain(std::iter::once(run.end_state))
+        .min_by(|a, b| height(a).total_cmp(&height(b)))
+        .unwrap_or(run.end_state)
 }
 
 const STATE_NAMES: [&str; 6] = ["x", "y", "z", "vx", "vy", "vz"];
@@ -324,6 +364,7 @@ pub fn evaluate_chain(
         .iter()
         .map(|t| to_physical(&inputs2, t))
         .collect();
+    let closest_approach_interval = units.time_from_s(CLOSEST_APPROACH_INTERVAL_S);
     let runs2: Vec<(Vec<f64>, bool)> = nodes2
         .par_iter()
         .map(|xi| -> Result<(Vec<f64>, bool), DesignError> {
@@ -334,15 +375,18 @@ pub fn evaluate_chain(
             }
             let request = Request {
                 impacts: ImpactMode::Stop,
+                sample_interval: Some(closest_approach_interval),
                 ..Request::from_state(braking_time, state, problem.window() - braking_time)
             };
             // A corner of the box may lie inside a body: a failed node,
             // its start state standing in as its value.
             let (end, landed) = match propagator.propagate(&request) {
-                Ok(run) => (
-                    run.end_state,
-                    run.outcome.kind() == OutcomeKind::ImpactedWithoutBounce,
-                ),
+                Ok(run) if run.outcome.kind() == OutcomeKind::ImpactedWithoutBounce => {
+                    (run.end_state, true)
+                }
+                // A miss: the state of closest approach to Dimorphos'
+                // surface (continuous with the touchdown state at a graze).
+                Ok(run) => (closest_approach(propagator, &run), false),
                 Err(crate::propagation::PropagationError::InitialState(_)) => (state, false),
                 Err(error) => return Err(error.into()),
             };
@@ -454,7 +498,14 @@ pub fn statistics_of(
         let var = values.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / denominator;
         (m, var.sqrt())
     };
+    let landed = landings
+        .iter()
+        .filter(|(r, _)| {
+            surface.surface_function(units.position_from_m(*r)) <= LANDED_SURFACE_FUNCTION
+        })
+        .count();
     LandingStatistics {
+        landed_fraction: landed as f64 / n,
         samples: landings.len(),
         mean_position_m: mean,
         position_covariance_m2: covariance,
@@ -527,18 +578,13 @@ pub fn nlp_evaluation(config: &RobustConfig, chain: &ChainEvaluation) -> Evaluat
             s.miss_distance_m - config.max_miss_m,
             s.speed_cm_s.0 - config.max_mean_speed_cm_s,
             s.impact_angle_deg.0 - config.max_mean_impact_angle_deg,
-            chain.failed_nodes as f64 - 0.5,
         ],
     }
 }
 
 /// Names of the NLP's constraints, in order.
-pub const CONSTRAINT_NAMES: [&str; 4] = [
-    "miss distance",
-    "mean touchdown speed",
-    "mean impact angle",
-    "failed nodes",
-];
+pub const CONSTRAINT_NAMES: [&str; 3] =
+    ["miss distance", "mean touchdown speed", "mean impact angle"];
 
 /// The forward-difference gradient the solver uses against central
 /// differences at ten times the step, at one point.
