@@ -144,6 +144,12 @@ pub enum ImpactMode {
     Bounce,
     /// End the propagation ([`Outcome::ImpactedWithoutBounce`]).
     Stop,
+    /// Dimorphos' surface is no event: the trajectory goes on through the
+    /// body in its interior field (valid for the exact ellipsoid), so that
+    /// the state at a given time is a smooth function of the start (the
+    /// design's segment 1, whose nodes must be interpolable even where a
+    /// node would have touched down; such nodes are counted apart).
+    PassThrough,
 }
 
 /// One propagation to run.
@@ -469,13 +475,14 @@ impl Propagator {
     /// samples). Steps that pass near a body (within its largest semi-axis
     /// plus the step's chord) are sampled at [`CROSSING_CHECK_SAMPLES`]
     /// points and at their end; others only at their end.
-    fn missed_crossing(&self, step: &AcceptedStep<'_, 6>) -> Option<f64> {
+    fn missed_crossing(&self, step: &AcceptedStep<'_, 6>, pass_through: bool) -> Option<f64> {
         let start = step.evaluate(step.t_start);
         let chord = crate::vector::distance(position(&start), position(&step.y_end));
         let dimorphos = self.dimorphos.surface();
         let inside_dimorphos = |y: &[f64; 6]| {
-            dimorphos.surface_function(self.dynamics.secondary_body_position(position(y)))
-                < 1.0 - MISSED_TOUCHDOWN_DEPTH
+            !pass_through
+                && dimorphos.surface_function(self.dynamics.secondary_body_position(position(y)))
+                    < 1.0 - MISSED_TOUCHDOWN_DEPTH
         };
         let inside_didymos = |t: f64, y: &[f64; 6]| {
             self.didymos_surface
@@ -511,13 +518,17 @@ impl Propagator {
         })
     }
 
-    /// The events of an arc, in index order: Dimorphos touchdown, Didymos
-    /// touchdown, escape, and (if asked) the deployment distance.
-    fn events(&self, deployment: bool) -> Vec<Event<'_, 6>> {
+    /// The events of an arc, in index order: Dimorphos touchdown (never
+    /// met with `pass_through`), Didymos touchdown, escape, and (if asked)
+    /// the deployment distance.
+    fn events(&self, deployment: bool, pass_through: bool) -> Vec<Event<'_, 6>> {
         let dimorphos = self.dimorphos.surface();
         let mut events = vec![
             Event::new(
                 move |_t, y: &[f64; 6]| {
+                    if pass_through {
+                        return 1.0;
+                    }
                     dimorphos.surface_function(self.dynamics.secondary_body_position(position(y)))
                         - 1.0
                 },
@@ -736,7 +747,8 @@ impl Run<'_> {
             }
             self.samples.push(StateSample { t, state: y });
         }
-        let events = p.events(request.stop_at_deployment_distance);
+        let pass_through = request.impacts == ImpactMode::PassThrough;
+        let events = p.events(request.stop_at_deployment_distance, pass_through);
         loop {
             if sliding {
                 sliding = false;
@@ -796,7 +808,7 @@ impl Run<'_> {
                 let mut missed_at = None;
                 let interval = request.sample_interval;
                 let mut observer = |step: &AcceptedStep<'_, 6>| {
-                    if let Some(t_inside) = p.missed_crossing(step) {
+                    if let Some(t_inside) = p.missed_crossing(step, pass_through) {
                         missed_at = Some(t_inside);
                         return ControlFlow::Break(());
                     }

@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::*;
-use crate::contact::{ContactParameters, Outcome};
+use crate::contact::{ContactParameters, Outcome, OutcomeKind};
 use crate::scenario::Scenario;
 
 fn propagator(restitution: f64) -> Propagator {
@@ -508,4 +508,65 @@ fn a_chord_through_didymos_between_event_samples_is_a_crash() {
         "{:?}",
         trajectory.outcome
     );
+}
+
+#[test]
+fn a_pass_through_run_agrees_with_a_stopping_one_until_the_touchdown_and_goes_on_inside() {
+    let p = propagator(0.3);
+    let units = *p.units();
+    let centre = p.dynamics().secondary_position();
+    let b = p.dimorphos().surface().semi_axes()[1];
+    // 30 m above the leading side, falling at 5 cm/s towards the centre.
+    let start = [
+        centre[0],
+        b + units.length_from_m(30.0),
+        0.0,
+        0.0,
+        -units.speed_from_m_s(0.05),
+        0.0,
+    ];
+    let span = units.time_from_h(0.5);
+    let stop = p
+        .propagate(&Request {
+            impacts: ImpactMode::Stop,
+            ..Request::from_state(0.0, start, span)
+        })
+        .unwrap();
+    assert_eq!(stop.outcome.kind(), OutcomeKind::ImpactedWithoutBounce);
+    let interval = units.time_from_s(1.0);
+    let through = p
+        .propagate(&Request {
+            impacts: ImpactMode::PassThrough,
+            sample_interval: Some(interval),
+            ..Request::from_state(0.0, start, span)
+        })
+        .unwrap();
+    assert_eq!(
+        through.outcome.kind(),
+        OutcomeKind::InFlight,
+        "{:?}",
+        through.outcome
+    );
+    assert!((through.end_time - span).abs() < 1e-12);
+    // The recorded state nearest the touchdown time is within one second's
+    // travel of the touchdown point.
+    let nearest = through
+        .samples
+        .iter()
+        .min_by(|a, b| {
+            (a.t - stop.end_time)
+                .abs()
+                .total_cmp(&(b.t - stop.end_time).abs())
+        })
+        .unwrap();
+    let gap_m = units.length_to_m(crate::vector::distance(
+        position(&nearest.state),
+        position(&stop.end_state),
+    ));
+    assert!(gap_m < 0.1, "{gap_m} m");
+    // And it went inside the body.
+    let surface = p.dimorphos().surface();
+    assert!(through.samples.iter().any(|s| {
+        surface.surface_function(p.dynamics().secondary_body_position(position(&s.state))) < 0.5
+    }));
 }

@@ -247,28 +247,51 @@ pub struct ChainEvaluation {
 
 /// Sampling interval of a missed node's trajectory for its closest
 /// approach (s).
-const CLOSEST_APPROACH_INTERVAL_S: f64 = 20.0;
+const CLOSEST_APPROACH_INTERVAL_S: f64 = 10.0;
 
-/// The recorded state of `run` closest to Dimorphos' surface (smallest
-/// surface function E).
+/// Dimorphos' surface function E at a synodic state.
+fn surface_function(propagator: &crate::propagation::Propagator, y: &[f64; 6]) -> f64 {
+    propagator.dimorphos().surface().surface_function(
+        propagator
+            .dynamics()
+            .secondary_body_position([y[0], y[1], y[2]]),
+    )
+}
+
+/// The state of `run` closest to Dimorphos' surface: the recorded state of
+/// smallest surface function E, refined by the vertex of the parabola
+/// through it and its two neighbours (the state interpolated by the same
+/// quadratic), so that it moves smoothly with the start.
 fn closest_approach(
     propagator: &crate::propagation::Propagator,
     run: &crate::propagation::Trajectory,
 ) -> [f64; 6] {
-    let surface = propagator.dimorphos().surface();
-    let height = |y: &[f64; 6]| {
-        surface.surface_function(
-            propagator
-                .dynamics()
-                .secondary_body_position([y[0], y[1], y[2]]),
-        )
-    };
-    run.samples
+    let states: Vec<[f64; 6]> = run
+        .samples
         .iter()
         .map(|s| s.state)
         .chain(std::iter::once(run.end_state))
-        .min_by(|a, b| height(a).total_cmp(&height(b)))
-        .unwrap_or(run.end_state)
+        .collect();
+    let heights: Vec<f64> = states
+        .iter()
+        .map(|y| surface_function(propagator, y))
+        .collect();
+    let Some(k) = (0..heights.len()).min_by(|&a, &b| heights[a].total_cmp(&heights[b])) else {
+        return run.end_state;
+    };
+    if k == 0 || k + 1 >= states.len() {
+        return states[k];
+    }
+    let (e0, e1, e2) = (heights[k - 1], heights[k], heights[k + 1]);
+    let curvature = e0 - 2.0 * e1 + e2;
+    if curvature <= 0.0 {
+        return states[k];
+    }
+    // Vertex at s ∈ [−1/2, 1/2] samples from k (the samples are evenly
+    // spaced but for the last one; close enough for a refinement).
+    let s = (0.5 * (e0 - e2) / curvature).clamp(-0.5, 0.5);
+    let (w0, w1, w2) = (0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0));
+    std::array::from_fn(|i| w0 * states[k - 1][i] + w1 * states[k][i] + w2 * states[k + 1][i])
 }
 
 const STATE_NAMES: [&str; 6] = ["x", "y", "z", "vx", "vy", "vz"];
@@ -311,6 +334,7 @@ pub fn evaluate_chain(
             expected: "inside the window".into(),
         });
     }
+    let closest_approach_interval = units.time_from_s(CLOSEST_APPROACH_INTERVAL_S);
     // Segment 1.
     let inputs1 = config.uncertainty.deployment_inputs()?;
     let grid1 = SparseGrid::new(inputs1.len(), config.segment1_level)
@@ -327,11 +351,22 @@ pub fn evaluate_chain(
             let position = add(problem.deployment_position(), offset);
             let velocity =
                 problem.velocity_of_cm_s(executed_cm_s(&u.deployment, xi[3], xi[4], xi[5]));
+            // Through Dimorphos if need be, so that the state at t_Δv is a
+            // smooth function of ξ; a node that went inside it (it would
+            // have touched down before braking) is a failed node.
             let run = propagator.propagate(&Request {
-                impacts: ImpactMode::Stop,
+                impacts: ImpactMode::PassThrough,
+                sample_interval: Some(closest_approach_interval),
                 ..Request::from_state(0.0, super::join(position, velocity), braking_time)
             })?;
-            Ok((run.end_state, run.outcome.kind() != OutcomeKind::InFlight))
+            let went_inside = run
+                .samples
+                .iter()
+                .any(|s| surface_function(propagator, &s.state) < 1.0);
+            Ok((
+                run.end_state,
+                went_inside || run.outcome.kind() != OutcomeKind::InFlight,
+            ))
         })
         .collect::<Result<_, _>>()?;
     let values1: Vec<Vec<f64>> = runs1.iter().map(|(s, _)| s.to_vec()).collect();
@@ -364,7 +399,6 @@ pub fn evaluate_chain(
         .iter()
         .map(|t| to_physical(&inputs2, t))
         .collect();
-    let closest_approach_interval = units.time_from_s(CLOSEST_APPROACH_INTERVAL_S);
     let runs2: Vec<(Vec<f64>, bool)> = nodes2
         .par_iter()
         .map(|xi| -> Result<(Vec<f64>, bool), DesignError> {
