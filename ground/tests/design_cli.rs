@@ -139,6 +139,17 @@ fn point_robust_and_validate_chain_through_their_design_files() {
             validate.join(threads).to_str().unwrap(),
         ]);
     }
+    test_support::assert_files(
+        &validate.join("1"),
+        &[
+            "validation.csv",
+            "validation.json",
+            "landing_sites.png",
+            "touchdown_speed.png",
+            "impact_angle.png",
+            "summary.md",
+        ],
+    );
     let one = std::fs::read_to_string(validate.join("1").join("validation.csv")).unwrap();
     let two = std::fs::read_to_string(validate.join("2").join("validation.csv")).unwrap();
     assert_eq!(one, two, "validation depends on the thread count");

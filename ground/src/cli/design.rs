@@ -6,14 +6,19 @@ use super::CliError;
 use super::args::thread_pool;
 use super::args::{argument, check_flag};
 use super::scenario::ScenarioArgs;
+use crate::plots::{
+    Curve, EllipseOutline, Figure, Histogram, PointSeries, histogram_with_curve,
+    scatter_projections_series,
+};
 use crate::report::{Align, Markdown, Report, Table};
+use ground_harness::analyses::design::Touchdown;
 use ground_harness::analyses::design::point::{PointDesign, PointDesignConfig, point_design};
 use ground_harness::analyses::design::robust::{
     CONSTRAINT_NAMES, RobustConfig, UncertaintyModel, robust_design,
 };
 use ground_harness::analyses::design::solver::{Solver, SolverSettings};
 use ground_harness::analyses::design::validate::{
-    MeanSigma, Validation, ValidationConfig, ValidationStatistics, statistics,
+    MeanSigma, Validation, ValidationConfig, ValidationSample, ValidationStatistics, statistics,
 };
 use ground_harness::analyses::design::{DecisionVector, DesignError, DesignProblem};
 use ground_harness::analyses::gamma_map::{SURFACE_MODELS, surface_name};
@@ -636,6 +641,15 @@ fn mean_sigma(value: Option<MeanSigma>) -> String {
     value.map_or("–".into(), |v| format!("{:.3} ± {:.3}", v.mean, v.sigma))
 }
 
+/// One campaign of a validation: the design's index, the surface model,
+/// the statistics and the samples.
+type ValidationRun = (
+    usize,
+    tables::SurfaceModel,
+    ValidationStatistics,
+    Vec<ValidationSample>,
+);
+
 fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
     let scenario = args.scenario.load()?;
     if args.samples == 0 {
@@ -653,11 +667,15 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
     };
     let pool = thread_pool(args.threads)?;
     let mut report = Report::new(args.out.as_deref(), "design-validate")?;
-    let mut results: Vec<(usize, tables::SurfaceModel, ValidationStatistics, Vec<_>)> = Vec::new();
+    let mut results: Vec<ValidationRun> = Vec::new();
+    let mut first_problem = None;
     let started = Instant::now();
     for (index, design) in designs.iter().enumerate() {
         let problem = problem_of(design, &scenario)?;
         let validation = Validation::new(&problem, &scenario).map_err(design_error)?;
+        if first_problem.is_none() {
+            first_problem = Some(problem.clone());
+        }
         for surface in SURFACE_MODELS {
             let bar = super::args::progress_bar(
                 args.quiet,
@@ -757,6 +775,9 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
         })
         .collect();
     report.json("validation.json", &json)?;
+    if let Some(problem) = &first_problem {
+        validation_figures(&mut report, &designs, &results, problem)?;
+    }
     report.csv(
         "validation.csv",
         [
@@ -816,4 +837,152 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
         }),
     )?;
     report.finish(&md.finish())
+}
+
+/// Figures of a validation: first touchdowns of every design on the
+/// smooth surface in three projections about Dimorphos, and histograms
+/// of touchdown speed and impact angle (counts on shared bins; the first
+/// design as bars, the others as step curves).
+fn validation_figures(
+    report: &mut Report,
+    designs: &[DesignFile],
+    results: &[(
+        usize,
+        tables::SurfaceModel,
+        ValidationStatistics,
+        Vec<ValidationSample>,
+    )],
+    problem: &DesignProblem,
+) -> Result<(), CliError> {
+    let smooth: Vec<&(
+        usize,
+        tables::SurfaceModel,
+        ValidationStatistics,
+        Vec<ValidationSample>,
+    )> = results
+        .iter()
+        .filter(|r| r.1 == tables::SurfaceModel::Smooth)
+        .collect();
+    let mut series: Vec<PointSeries> = smooth
+        .iter()
+        .map(|(index, _, stats, samples)| PointSeries {
+            label: format!(
+                "{} ({} of {} touched down)",
+                designs[*index].kind, stats.touched_down.count, stats.samples
+            ),
+            points_m: samples
+                .iter()
+                .filter_map(|s| s.first_touchdown.map(|t| t.position_m))
+                .collect(),
+            colour_index: *index,
+        })
+        .collect();
+    series.push(PointSeries {
+        label: "target".into(),
+        points_m: vec![problem.target_position_m()],
+        colour_index: 3,
+    });
+    let units = problem.units();
+    let axes = problem.propagator().dimorphos().surface().semi_axes();
+    let dimorphos = EllipseOutline {
+        label: "Dimorphos".into(),
+        centre_m: [0.0; 3],
+        semi_axes_m: axes.map(|a| units.length_to_m(a)),
+        yaw_rad: 0.0,
+    };
+    report.figure("landing_sites.png", |path| {
+        scatter_projections_series(
+            &Figure::new(
+                path,
+                "First touchdowns on the smooth surface, Dimorphos body frame (m)",
+            )
+            .with_size(1800, 640),
+            &series,
+            &[],
+            &[dimorphos],
+        )
+    })?;
+    type Pick = fn(&Touchdown) -> f64;
+    for (name, what, unit, pick) in [
+        (
+            "touchdown_speed.png",
+            "touchdown speed",
+            "cm/s",
+            (|t: &Touchdown| t.speed_cm_s) as Pick,
+        ),
+        (
+            "impact_angle.png",
+            "impact angle",
+            "deg",
+            |t: &Touchdown| t.impact_angle_deg,
+        ),
+    ] {
+        let values: Vec<Vec<f64>> = smooth
+            .iter()
+            .map(|(_, _, _, samples)| {
+                samples
+                    .iter()
+                    .filter_map(|s| s.first_touchdown.as_ref().map(pick))
+                    .collect()
+            })
+            .collect();
+        let all: Vec<f64> = values.iter().flatten().copied().collect();
+        let (Some(lo), Some(hi)) = (
+            all.iter().copied().reduce(f64::min),
+            all.iter().copied().reduce(f64::max),
+        ) else {
+            continue;
+        };
+        let (lo, hi) = if hi > lo {
+            (lo, hi)
+        } else {
+            (lo - 0.5, hi + 0.5)
+        };
+        let bins = 40;
+        let width = (hi - lo) / bins as f64;
+        let edges: Vec<f64> = (0..=bins).map(|k| lo + width * k as f64).collect();
+        let counts = |values: &[f64]| {
+            let mut heights = vec![0.0; bins];
+            for v in values {
+                let k = (((v - lo) / width).floor().max(0.0) as usize).min(bins - 1);
+                heights[k] += 1.0;
+            }
+            heights
+        };
+        let histogram = Histogram {
+            bin_edges: edges.clone(),
+            heights: counts(&values[0]),
+            y_label: "first touchdowns per bin".into(),
+            label: designs[smooth[0].0].kind.clone(),
+        };
+        let curves: Vec<Curve> = values
+            .iter()
+            .zip(&smooth)
+            .skip(1)
+            .map(|(v, (index, _, _, _))| {
+                let heights = counts(v);
+                let mut points = Vec::new();
+                for (k, h) in heights.iter().enumerate() {
+                    points.push((edges[k], *h));
+                    points.push((edges[k + 1], *h));
+                }
+                Curve {
+                    label: designs[*index].kind.clone(),
+                    points,
+                }
+            })
+            .collect();
+        report.figure(name, |path| {
+            histogram_with_curve(
+                &Figure::new(
+                    path,
+                    format!("{what} at the first touchdown, smooth surface"),
+                ),
+                &format!("{what} ({unit})"),
+                &histogram,
+                &curves,
+            )
+        })?;
+    }
+    Ok(())
 }
