@@ -21,6 +21,7 @@
 //! per measurement, number of trajectories, tolerances) comes in through a
 //! plan with a quick setting for tests and a full setting for real runs.
 
+pub mod design;
 pub mod machine;
 pub mod maps;
 pub mod report;
@@ -37,6 +38,7 @@ use ground_harness::gravity::GravityError;
 use ground_harness::propagation::PropagationError;
 use ground_harness::scenario::ScenarioError;
 
+pub use design::DesignPlan;
 pub use machine::MachineInfo;
 pub use maps::MapsPlan;
 pub use report::BenchReport;
@@ -90,6 +92,8 @@ pub struct BenchPlan {
     pub work_precision: WorkPrecisionPlan,
     /// The landing-safety maps.
     pub maps: MapsPlan,
+    /// The design.
+    pub design: DesignPlan,
     /// Whether these are the quick sizes (reported).
     pub quick: bool,
 }
@@ -103,6 +107,7 @@ impl BenchPlan {
             trajectories: TrajectoryPlan::full(),
             work_precision: WorkPrecisionPlan::full(),
             maps: MapsPlan::full_plan(),
+            design: DesignPlan::full_plan(),
             quick: false,
         }
     }
@@ -115,6 +120,7 @@ impl BenchPlan {
             trajectories: TrajectoryPlan::quick(),
             work_precision: WorkPrecisionPlan::quick(),
             maps: MapsPlan::quick(),
+            design: DesignPlan::quick(),
             quick: true,
         }
     }
@@ -133,6 +139,7 @@ pub fn run(
     let trajectories = trajectories::run(scenario, &plan.trajectories, progress)?;
     let work_precision = work_precision::run(scenario, &plan.work_precision, progress)?;
     let maps = maps::run(scenario, &plan.maps, progress)?;
+    let design = design::run(scenario, &plan.design, progress)?;
     machine.record_end();
     Ok(BenchReport {
         machine,
@@ -142,6 +149,7 @@ pub fn run(
         trajectories,
         work_precision,
         maps,
+        design,
         total_wall_time_s: start.elapsed().as_secs_f64(),
     })
 }

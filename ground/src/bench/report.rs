@@ -32,6 +32,8 @@ pub struct BenchReport {
     pub work_precision: WorkPrecisionReport,
     /// The landing-safety maps (skipped with `--no-maps`).
     pub maps: Option<super::maps::MapsReport>,
+    /// The design (skipped with `--no-design`).
+    pub design: Option<super::design::DesignReport>,
     /// Wall time of the whole run (s).
     pub total_wall_time_s: f64,
 }
@@ -73,7 +75,73 @@ impl BenchReport {
         self.write_trajectories(&mut text);
         self.write_work_precision(&mut text);
         self.write_maps(&mut text);
+        self.write_design(&mut text);
         text
+    }
+
+    fn write_design(&self, text: &mut String) {
+        let Some(d) = &self.design else {
+            return;
+        };
+        let _ = writeln!(text, "## 5. Landing design\n");
+        let _ = writeln!(
+            text,
+            "On the default pool ({} thread(s)). The robust optimisation costs its chain evaluations × one evaluation (each evaluation propagates every node of both segments once); the validation is extrapolated from a reduced sample of the point design on the three surface models to 2 designs × 3 surface models × 10,000 samples. Budgets: {:.0} s and {:.0} s.\n",
+            d.threads, d.budgets_s.0, d.budgets_s.1
+        );
+        let mut table = Table::new(&[("measurement", Align::Left), ("value", Align::Right)]);
+        for (name, value) in [
+            (
+                "point design: wall time (s)".to_string(),
+                format!("{:.1}", d.point_s),
+            ),
+            (
+                "point design: backward shootings".to_string(),
+                d.point_shootings.to_string(),
+            ),
+            (
+                format!(
+                    "robust chain, levels {}/{}: nodes (propagations) per evaluation",
+                    d.levels.0, d.levels.1
+                ),
+                d.chain_nodes.to_string(),
+            ),
+            (
+                "robust chain: one evaluation (s)".to_string(),
+                format!("{:.3}", d.chain_s),
+            ),
+            (
+                "robust chain: evaluations within the budget".to_string(),
+                format!("{:.0}", d.evaluations_in_budget),
+            ),
+            (
+                "short robust solve: iterations / evaluations / wall time (s)".to_string(),
+                format!(
+                    "{} / {} / {:.1}",
+                    d.robust_iterations, d.robust_evaluations, d.robust_s
+                ),
+            ),
+            (
+                "validation: samples / wall time (s)".to_string(),
+                format!("{} / {:.1}", d.validation_samples, d.validation_s),
+            ),
+            (
+                "validation, default size (extrapolated, s)".to_string(),
+                format!(
+                    "{:.0} ({})",
+                    d.validation_full_s,
+                    if d.validation_full_s <= d.budgets_s.1 {
+                        "within budget"
+                    } else {
+                        "over budget"
+                    }
+                ),
+            ),
+        ] {
+            table.row([name, value]);
+        }
+        let _ = write!(text, "{table}");
+        let _ = writeln!(text);
     }
 
     fn write_maps(&self, text: &mut String) {

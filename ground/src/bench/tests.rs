@@ -205,3 +205,25 @@ fn the_maps_section_measures_both_maps_and_extrapolates_by_the_cell_ratio() {
             .is_none()
     );
 }
+
+#[test]
+fn the_design_section_counts_the_chain_nodes_and_extrapolates_the_validation() {
+    let report = design::run(&default_scenario(), &DesignPlan::quick(), &mut |_| {})
+        .unwrap()
+        .unwrap();
+    // Levels 1/1: 1 + 2·6 and 1 + 2·9 Clenshaw–Curtis nodes.
+    assert_eq!(report.chain_nodes, 13 + 19);
+    assert!(report.point_shootings > 0 && report.robust_evaluations > 0);
+    assert_eq!(report.validation_samples, 3 * 4);
+    let expected = report.validation_s * 60_000.0 / 12.0;
+    assert!((report.validation_full_s - expected).abs() <= 1e-9 * expected.max(1.0));
+    let skipped = DesignPlan {
+        skip: true,
+        ..DesignPlan::quick()
+    };
+    assert!(
+        design::run(&default_scenario(), &skipped, &mut |_| {})
+            .unwrap()
+            .is_none()
+    );
+}

@@ -22,7 +22,9 @@ every trajectory is bit-identical on both; (3) a work-precision table (steps, ev
 time, error against a tight-tolerance reference) over rtol 1e-6 ... 1e-13 on a ballistic \
 approach arc and on a full landing with bounces; (4) the landing-safety maps (three γ̃ maps, \
 the surface minimum-speed map with its set version) on reduced grids, extrapolated to full \
-size (--maps-full also runs them at full size).\n\n\
+size (--maps-full also runs them at full size); (5) the landing design (the point design, one \
+evaluation of the robust design's NCI chain, a short robust solve, the Monte Carlo validation \
+on a reduced sample, extrapolated).\n\n\
 Timings mean something only in a release build; run it as\n\n    \
 cargo run --release -p ground -- bench\n\n\
 A debug build runs, with a loud warning. Files: bench.md and bench.json in --out \
@@ -57,6 +59,9 @@ pub struct BenchArgs {
     /// Skip the work–precision sweep on the full landing with bounces.
     #[arg(long)]
     pub no_bouncing_sweep: bool,
+    /// Skip the landing-design section.
+    #[arg(long)]
+    pub no_design: bool,
     /// Skip the landing-safety maps section.
     #[arg(long)]
     pub no_maps: bool,
@@ -115,6 +120,7 @@ fn plan(args: &BenchArgs) -> Result<BenchPlan, CliError> {
     plan.work_precision.seed = args.seed;
     plan.work_precision.bouncing = !args.no_bouncing_sweep;
     plan.maps.skip = args.no_maps;
+    plan.design.skip = args.no_design;
     plan.maps.full = args.maps_full;
     Ok(plan)
 }
