@@ -318,23 +318,142 @@ fn nci_error(error: crate::nci::NciError) -> DesignError {
     DesignError::NoSolution(format!("NCI: {error}"))
 }
 
+/// The two segments of the chain as black boxes, and the target's
+/// geometry: [`DesignProblem`] with the real dynamics, or a stand-in with
+/// a known optimum (tests).
+pub trait ChainModel: Sync {
+    /// `u` admissible (e.g. its braking time inside the window).
+    fn check(&self, u: &DecisionVector) -> Result<(), DesignError>;
+    /// Segment 1: the synodic state at t_Δv (dimensionless) of the
+    /// deployment errors `xi` (6) under `u`, and whether the node failed.
+    fn segment1(&self, u: &DecisionVector, xi: &[f64]) -> Result<([f64; 6], bool), DesignError>;
+    /// Segment 2: from `state` at t_Δv with the braking errors `xi` (3), the
+    /// touchdown position (body frame, m) and velocity (cm/s), or a miss's
+    /// closest approach, and whether the node failed.
+    fn segment2(
+        &self,
+        u: &DecisionVector,
+        state: &[f64; 6],
+        xi: &[f64],
+    ) -> Result<([f64; 3], [f64; 3], bool), DesignError>;
+    /// The target (body frame, m).
+    fn target_position_m(&self) -> [f64; 3];
+    /// The surface function E at a body-frame point (m) and the outward
+    /// unit normal at its radial projection on the surface.
+    fn surface_at(&self, position_m: [f64; 3]) -> (f64, [f64; 3]);
+    /// The window after deployment (h).
+    fn window_h(&self) -> f64;
+}
+
+impl ChainModel for DesignProblem {
+    fn check(&self, u: &DecisionVector) -> Result<(), DesignError> {
+        let braking_time = self.units().time_from_h(u.braking_time_h);
+        if braking_time > 0.0 && braking_time < self.window() {
+            Ok(())
+        } else {
+            Err(DesignError::Parameter {
+                name: "braking time",
+                value: crate::valid_range::format_number(u.braking_time_h),
+                expected: "inside the window".into(),
+            })
+        }
+    }
+
+    fn segment1(&self, u: &DecisionVector, xi: &[f64]) -> Result<([f64; 6], bool), DesignError> {
+        let propagator = self.propagator();
+        let units = *self.units();
+        let offset = units.position_from_m([xi[0], xi[1], xi[2]]);
+        let position = add(self.deployment_position(), offset);
+        let velocity = self.velocity_of_cm_s(executed_cm_s(&u.deployment, xi[3], xi[4], xi[5]));
+        // Through Dimorphos if need be, so that the state at t_Δv is a
+        // smooth function of ξ; a node that went inside it (it would have
+        // touched down before braking) is a failed node.
+        let run = propagator.propagate(&Request {
+            impacts: ImpactMode::PassThrough,
+            sample_interval: Some(units.time_from_s(CLOSEST_APPROACH_INTERVAL_S)),
+            ..Request::from_state(
+                0.0,
+                super::join(position, velocity),
+                units.time_from_h(u.braking_time_h),
+            )
+        })?;
+        let went_inside = run
+            .samples
+            .iter()
+            .any(|s| surface_function(propagator, &s.state) < 1.0);
+        Ok((
+            run.end_state,
+            went_inside || run.outcome.kind() != OutcomeKind::InFlight,
+        ))
+    }
+
+    fn segment2(
+        &self,
+        u: &DecisionVector,
+        state: &[f64; 6],
+        xi: &[f64],
+    ) -> Result<([f64; 3], [f64; 3], bool), DesignError> {
+        let propagator = self.propagator();
+        let units = *self.units();
+        let braking_time = units.time_from_h(u.braking_time_h);
+        let mut state = *state;
+        let dv = self.velocity_of_cm_s(executed_cm_s(&u.braking, xi[0], xi[1], xi[2]));
+        for k in 0..3 {
+            state[3 + k] += dv[k];
+        }
+        let request = Request {
+            impacts: ImpactMode::Stop,
+            sample_interval: Some(units.time_from_s(CLOSEST_APPROACH_INTERVAL_S)),
+            ..Request::from_state(braking_time, state, self.window() - braking_time)
+        };
+        // A corner of the box may lie inside a body: a failed node, its
+        // start state standing in as its value.
+        let (end, landed) = match propagator.propagate(&request) {
+            Ok(run) if run.outcome.kind() == OutcomeKind::ImpactedWithoutBounce => {
+                (run.end_state, true)
+            }
+            // A miss: the state of closest approach to Dimorphos' surface
+            // (continuous with the touchdown state at a graze).
+            Ok(run) => (closest_approach(propagator, &run), false),
+            Err(crate::propagation::PropagationError::InitialState(_)) => (state, false),
+            Err(error) => return Err(error.into()),
+        };
+        let body = propagator
+            .dynamics()
+            .secondary_body_position([end[0], end[1], end[2]]);
+        Ok((
+            units.position_to_m(body),
+            self.cm_s_of_velocity([end[3], end[4], end[5]]),
+            !landed,
+        ))
+    }
+
+    fn target_position_m(&self) -> [f64; 3] {
+        DesignProblem::target_position_m(self)
+    }
+
+    fn surface_at(&self, position_m: [f64; 3]) -> (f64, [f64; 3]) {
+        let surface = self.propagator().dimorphos().surface();
+        let body = self.units().position_from_m(position_m);
+        let on_surface = surface.radial_projection(body).unwrap_or(body);
+        (
+            surface.surface_function(body),
+            surface.unit_normal(on_surface).unwrap_or([0.0, 0.0, 1.0]),
+        )
+    }
+
+    fn window_h(&self) -> f64 {
+        self.units().time_to_h(self.window())
+    }
+}
+
 /// Evaluate `u` by the surrogate chain (module docs).
-pub fn evaluate_chain(
-    problem: &DesignProblem,
+pub fn evaluate_chain<M: ChainModel>(
+    model: &M,
     config: &RobustConfig,
     u: &DecisionVector,
 ) -> Result<ChainEvaluation, DesignError> {
-    let propagator = problem.propagator();
-    let units = *problem.units();
-    let braking_time = units.time_from_h(u.braking_time_h);
-    if !(braking_time > 0.0 && braking_time < problem.window()) {
-        return Err(DesignError::Parameter {
-            name: "braking time",
-            value: crate::valid_range::format_number(u.braking_time_h),
-            expected: "inside the window".into(),
-        });
-    }
-    let closest_approach_interval = units.time_from_s(CLOSEST_APPROACH_INTERVAL_S);
+    model.check(u)?;
     // Segment 1.
     let inputs1 = config.uncertainty.deployment_inputs()?;
     let grid1 = SparseGrid::new(inputs1.len(), config.segment1_level)
@@ -346,28 +465,7 @@ pub fn evaluate_chain(
         .collect();
     let runs1: Vec<([f64; 6], bool)> = nodes1
         .par_iter()
-        .map(|xi| -> Result<([f64; 6], bool), DesignError> {
-            let offset = units.position_from_m([xi[0], xi[1], xi[2]]);
-            let position = add(problem.deployment_position(), offset);
-            let velocity =
-                problem.velocity_of_cm_s(executed_cm_s(&u.deployment, xi[3], xi[4], xi[5]));
-            // Through Dimorphos if need be, so that the state at t_Δv is a
-            // smooth function of ξ; a node that went inside it (it would
-            // have touched down before braking) is a failed node.
-            let run = propagator.propagate(&Request {
-                impacts: ImpactMode::PassThrough,
-                sample_interval: Some(closest_approach_interval),
-                ..Request::from_state(0.0, super::join(position, velocity), braking_time)
-            })?;
-            let went_inside = run
-                .samples
-                .iter()
-                .any(|s| surface_function(propagator, &s.state) < 1.0);
-            Ok((
-                run.end_state,
-                went_inside || run.outcome.kind() != OutcomeKind::InFlight,
-            ))
-        })
+        .map(|xi| model.segment1(u, xi))
         .collect::<Result<_, _>>()?;
     let values1: Vec<Vec<f64>> = runs1.iter().map(|(s, _)| s.to_vec()).collect();
     let names1: Vec<(&str, &str)> = STATE_NAMES.iter().map(|n| (*n, "-")).collect();
@@ -402,43 +500,18 @@ pub fn evaluate_chain(
     let runs2: Vec<(Vec<f64>, bool)> = nodes2
         .par_iter()
         .map(|xi| -> Result<(Vec<f64>, bool), DesignError> {
-            let mut state = [xi[0], xi[1], xi[2], xi[3], xi[4], xi[5]];
-            let dv = problem.velocity_of_cm_s(executed_cm_s(&u.braking, xi[6], xi[7], xi[8]));
-            for k in 0..3 {
-                state[3 + k] += dv[k];
-            }
-            let request = Request {
-                impacts: ImpactMode::Stop,
-                sample_interval: Some(closest_approach_interval),
-                ..Request::from_state(braking_time, state, problem.window() - braking_time)
-            };
-            // A corner of the box may lie inside a body: a failed node,
-            // its start state standing in as its value.
-            let (end, landed) = match propagator.propagate(&request) {
-                Ok(run) if run.outcome.kind() == OutcomeKind::ImpactedWithoutBounce => {
-                    (run.end_state, true)
-                }
-                // A miss: the state of closest approach to Dimorphos'
-                // surface (continuous with the touchdown state at a graze).
-                Ok(run) => (closest_approach(propagator, &run), false),
-                Err(crate::propagation::PropagationError::InitialState(_)) => (state, false),
-                Err(error) => return Err(error.into()),
-            };
-            let body = propagator
-                .dynamics()
-                .secondary_body_position([end[0], end[1], end[2]]);
-            let position_m = units.position_to_m(body);
-            let velocity_cm_s = problem.cm_s_of_velocity([end[3], end[4], end[5]]);
+            let state = [xi[0], xi[1], xi[2], xi[3], xi[4], xi[5]];
+            let (position_m, velocity_cm_s, failed) = model.segment2(u, &state, &xi[6..])?;
             let mut values = position_m.to_vec();
             values.extend(velocity_cm_s);
-            Ok((values, !landed))
+            Ok((values, failed))
         })
         .collect::<Result<_, _>>()?;
     let values2: Vec<Vec<f64>> = runs2.iter().map(|(v, _)| v.clone()).collect();
     let segment2 = fit_on_grid(&inputs2, &outputs(&TOUCHDOWN_NAMES)?, &grid2, &values2);
     let failed_nodes = runs1.iter().filter(|(_, failed)| *failed).count()
         + runs2.iter().filter(|(_, failed)| *failed).count();
-    let statistics = chain_statistics(problem, config, &inputs1, &inputs2, &segment1, &segment2)?;
+    let statistics = chain_statistics(model, config, &inputs1, &inputs2, &segment1, &segment2)?;
     Ok(ChainEvaluation {
         statistics,
         failed_nodes,
@@ -450,8 +523,8 @@ pub fn evaluate_chain(
 }
 
 /// The landing statistics of the Sobol' set through P₁ and P₂.
-fn chain_statistics(
-    problem: &DesignProblem,
+fn chain_statistics<M: ChainModel>(
+    model: &M,
     config: &RobustConfig,
     inputs1: &[InputSpec<f64>],
     inputs2: &[InputSpec<f64>],
@@ -485,18 +558,16 @@ fn chain_statistics(
             Ok(([y[0], y[1], y[2]], [y[3], y[4], y[5]]))
         })
         .collect::<Result<_, _>>()?;
-    Ok(statistics_of(problem, &landings))
+    Ok(statistics_of(model, &landings))
 }
 
 /// Landing statistics of touchdown positions (body, m) and velocities
 /// (cm/s).
-pub fn statistics_of(
-    problem: &DesignProblem,
+pub fn statistics_of<M: ChainModel>(
+    model: &M,
     landings: &[([f64; 3], [f64; 3])],
 ) -> LandingStatistics {
     let n = landings.len().max(1) as f64;
-    let surface = problem.propagator().dimorphos().surface();
-    let units = problem.units();
     let mut mean = [0.0; 3];
     for (r, _) in landings {
         for k in 0..3 {
@@ -516,9 +587,7 @@ pub fn statistics_of(
     let angles: Vec<f64> = landings
         .iter()
         .map(|(r, v)| {
-            let body = units.position_from_m(*r);
-            let on_surface = surface.radial_projection(body).unwrap_or(body);
-            let normal = surface.unit_normal(on_surface).unwrap_or([0.0, 0.0, 1.0]);
+            let (_, normal) = model.surface_at(*r);
             let speed = norm(*v);
             if speed > 0.0 {
                 radians_to_degrees((-dot(*v, normal) / speed).clamp(-1.0, 1.0).acos())
@@ -534,16 +603,14 @@ pub fn statistics_of(
     };
     let landed = landings
         .iter()
-        .filter(|(r, _)| {
-            surface.surface_function(units.position_from_m(*r)) <= LANDED_SURFACE_FUNCTION
-        })
+        .filter(|(r, _)| model.surface_at(*r).0 <= LANDED_SURFACE_FUNCTION)
         .count();
     LandingStatistics {
         landed_fraction: landed as f64 / n,
         samples: landings.len(),
         mean_position_m: mean,
         position_covariance_m2: covariance,
-        miss_distance_m: distance(mean, problem.target_position_m()),
+        miss_distance_m: distance(mean, model.target_position_m()),
         speed_cm_s: mean_sd(&speeds),
         impact_angle_deg: mean_sd(&angles),
     }
@@ -633,8 +700,8 @@ pub struct GradientCheck {
 }
 
 /// [`GradientCheck`] of the chain at `u`.
-pub fn gradient_check(
-    problem: &DesignProblem,
+pub fn gradient_check<M: ChainModel>(
+    model: &M,
     config: &RobustConfig,
     u: &DecisionVector,
 ) -> Result<GradientCheck, DesignError> {
@@ -642,7 +709,7 @@ pub fn gradient_check(
     let at = |x: &[f64]| -> Result<Evaluation, DesignError> {
         Ok(nlp_evaluation(
             config,
-            &evaluate_chain(problem, config, &from_variables(x))?,
+            &evaluate_chain(model, config, &from_variables(x))?,
         ))
     };
     let centre = at(&x)?;
@@ -701,14 +768,24 @@ pub struct RobustDesign {
     pub nominal: FlightOutcome,
 }
 
-/// The robust design of `problem` from the start design `start` (the
-/// point design); `on_iteration` sees each solver iteration.
-pub fn robust_design(
-    problem: &DesignProblem,
+/// The NLP of the chain of `model` from `start`: the solution, its
+/// chain, the chain at the start, the solver's report and the gradient
+/// check at the start.
+pub fn optimise<M: ChainModel>(
+    model: &M,
     config: &RobustConfig,
     start: &DecisionVector,
     on_iteration: &dyn Fn(&Iteration),
-) -> Result<RobustDesign, DesignError> {
+) -> Result<
+    (
+        DecisionVector,
+        ChainEvaluation,
+        ChainEvaluation,
+        SolverReport,
+        GradientCheck,
+    ),
+    DesignError,
+> {
     use crate::valid_range::inputs as range;
     super::check_value(
         "--position-3sigma-m",
@@ -732,24 +809,36 @@ pub fn robust_design(
             expected: "at least 1".into(),
         });
     }
-    let gradient_check = gradient_check(problem, config, start)?;
-    let start_chain = evaluate_chain(problem, config, start)?;
+    let gradient_check = gradient_check(model, config, start)?;
+    let start_chain = evaluate_chain(model, config, start)?;
     let evaluate = |x: &[f64]| -> Result<Evaluation, DesignError> {
         Ok(nlp_evaluation(
             config,
-            &evaluate_chain(problem, config, &from_variables(x))?,
+            &evaluate_chain(model, config, &from_variables(x))?,
         ))
     };
-    let window_h = problem.units().time_to_h(problem.window());
     let nlp = Problem {
-        bounds: variable_bounds(start, window_h),
+        bounds: variable_bounds(start, model.window_h()),
         steps: VARIABLE_STEPS.to_vec(),
         constraint_count: CONSTRAINT_NAMES.len(),
         evaluate: &evaluate,
     };
     let report = minimize(&nlp, &to_variables(start), &config.solver, on_iteration)?;
     let decision = from_variables(&report.x);
-    let chain = evaluate_chain(problem, config, &decision)?;
+    let chain = evaluate_chain(model, config, &decision)?;
+    Ok((decision, chain, start_chain, report, gradient_check))
+}
+
+/// The robust design of `problem` from the start design `start` (the
+/// point design); `on_iteration` sees each solver iteration.
+pub fn robust_design(
+    problem: &DesignProblem,
+    config: &RobustConfig,
+    start: &DecisionVector,
+    on_iteration: &dyn Fn(&Iteration),
+) -> Result<RobustDesign, DesignError> {
+    let (decision, chain, start_chain, report, gradient_check) =
+        optimise(problem, config, start, on_iteration)?;
     let nominal = problem.fly(&decision)?;
     Ok(RobustDesign {
         decision,

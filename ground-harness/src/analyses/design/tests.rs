@@ -87,3 +87,99 @@ fn the_braking_box_contains_the_true_states_of_random_deployments() {
         }
     }
 }
+
+/// A linear stand-in for the dynamics: the state at braking is the
+/// deployment errors themselves, and the touchdown position's x
+/// component is Σ_j (u_j − c_j)·z_j + 10·z₇ (m), with z the errors in
+/// units of their σ; y and z hold u-independent terms smaller than 10 m.
+/// Hence Σ_xx = 100 + |u − c|² (m²) dominates the diagonal, and the
+/// optimum of √(max diag Σ_r) is u = c, objective 10 m.
+struct LinearStandIn {
+    optimum: [f64; 7],
+    sigmas: [f64; 9],
+}
+
+impl super::robust::ChainModel for LinearStandIn {
+    fn check(&self, _: &DecisionVector) -> Result<(), DesignError> {
+        Ok(())
+    }
+
+    fn segment1(&self, _: &DecisionVector, xi: &[f64]) -> Result<([f64; 6], bool), DesignError> {
+        Ok(([xi[0], xi[1], xi[2], xi[3], xi[4], xi[5]], false))
+    }
+
+    fn segment2(
+        &self,
+        u: &DecisionVector,
+        state: &[f64; 6],
+        xi: &[f64],
+    ) -> Result<([f64; 3], [f64; 3], bool), DesignError> {
+        let x = super::robust::to_variables(u);
+        let z: Vec<f64> = state
+            .iter()
+            .chain(xi)
+            .zip(&self.sigmas)
+            .map(|(v, s)| v / s)
+            .collect();
+        let mut along = 10.0 * z[7];
+        for j in 0..7 {
+            along += (x[j] - self.optimum[j]) * z[j];
+        }
+        Ok(([along, 2.0 * z[8], 80.0 + z[0]], [0.0, 0.0, -5.0], false))
+    }
+
+    fn target_position_m(&self) -> [f64; 3] {
+        [0.0, 0.0, 80.0]
+    }
+
+    fn surface_at(&self, _: [f64; 3]) -> (f64, [f64; 3]) {
+        (1.0, [0.0, 0.0, 1.0])
+    }
+
+    fn window_h(&self) -> f64 {
+        12.0
+    }
+}
+
+#[test]
+fn the_transcription_and_the_solver_find_the_known_optimum_of_a_linear_stand_in() {
+    use super::robust::{RobustConfig, from_variables, optimise};
+    let config = RobustConfig {
+        segment1_level: 1,
+        segment2_level: 1,
+        samples: 4096,
+        ..RobustConfig::default()
+    };
+    let u = config.uncertainty;
+    let sigmas = [
+        u.position_3sigma_m / 3.0,
+        u.position_3sigma_m / 3.0,
+        u.position_3sigma_m / 3.0,
+        u.magnitude_3sigma_percent / 3.0,
+        u.pointing_3sigma_deg / 3.0,
+        u.pointing_3sigma_deg / 3.0,
+        u.magnitude_3sigma_percent / 3.0,
+        u.pointing_3sigma_deg / 3.0,
+        u.pointing_3sigma_deg / 3.0,
+    ];
+    let optimum = [20.0, -120.0, 5.0, 8.0, -110.0, 3.0, 2.5];
+    let model = LinearStandIn { optimum, sigmas };
+    let start = from_variables(&[24.0, -105.0, -10.0, 10.0, -125.0, 15.0, 3.0]);
+    let (decision, chain, start_chain, report, _) =
+        optimise(&model, &config, &start, &|_| {}).unwrap();
+    let found = super::robust::to_variables(&decision);
+    for j in 0..7 {
+        assert!(
+            (found[j] - optimum[j]).abs() < 0.05,
+            "variable {j}: {} against {} ({report:?})",
+            found[j],
+            optimum[j]
+        );
+    }
+    // The Sobol' estimate of σ_x = √(100 + |u − c|²) at the optimum is 10 m
+    // within its sampling error (a truncated Gaussian's σ is 0.986 of the
+    // untruncated one, so about 9.9 m).
+    let sigma = chain.statistics.largest_position_sigma_m();
+    assert!((9.7..=10.1).contains(&sigma), "{sigma}");
+    assert!(start_chain.statistics.largest_position_sigma_m() > 20.0);
+}
