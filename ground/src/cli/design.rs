@@ -569,6 +569,14 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
             "nodes": design.chain.nodes,
             "braking_box": design.chain.braking_box,
         },
+        "direct": {
+            "statistics": design.direct.0,
+            "failed_samples": design.direct.1,
+        },
+        "direct_at_start": {
+            "statistics": design.start_direct.0,
+            "failed_samples": design.start_direct.1,
+        },
         "predicted_at_start": {
             "statistics": design.start_chain.statistics,
             "failed_nodes": design.start_chain.failed_nodes,
@@ -594,39 +602,41 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
     let mut table = Table::new(&[("variable", Align::Left), ("value", Align::Right)]);
     decision_rows(&mut table, &design.decision);
     md.table(&table);
-    md.heading("Predicted landing statistics (surrogate chain)");
+    md.heading("Landing statistics: the surrogate chain against the same samples propagated");
+    md.line("First touchdown (a miss: its closest approach) of the same Sobol' set, predicted by the chain and propagated directly with the nominal dynamics; the difference is the chain's error at each design.");
     let mut stats = Table::new(&[
         ("", Align::Left),
-        ("start (point design)", Align::Right),
-        ("robust design", Align::Right),
+        ("start: chain", Align::Right),
+        ("start: direct", Align::Right),
+        ("robust: chain", Align::Right),
+        ("robust: direct", Align::Right),
     ]);
     let (a, b) = (&design.start_chain.statistics, &design.chain.statistics);
-    for (name, x, y) in [
-        (
-            "max σ_r (m)",
-            a.largest_position_sigma_m(),
-            b.largest_position_sigma_m(),
-        ),
-        (
-            "‖E[r] − r_target‖ (m)",
-            a.miss_distance_m,
-            b.miss_distance_m,
-        ),
-        ("E[‖v‖] (cm/s)", a.speed_cm_s.0, b.speed_cm_s.0),
-        ("E[θ] (deg)", a.impact_angle_deg.0, b.impact_angle_deg.0),
-        (
-            "predicted touchdown fraction",
-            a.landed_fraction,
-            b.landed_fraction,
-        ),
-        (
-            "failed nodes",
-            design.start_chain.failed_nodes as f64,
-            design.chain.failed_nodes as f64,
-        ),
-    ] {
-        stats.row([name.to_string(), format!("{x:.4}"), format!("{y:.4}")]);
+    let (a_direct, b_direct) = (&design.start_direct.0, &design.direct.0);
+    type Pick = fn(&ground_harness::analyses::design::robust::LandingStatistics) -> f64;
+    let picks: [(&str, Pick); 5] = [
+        ("max σ_r (m)", |s| s.largest_position_sigma_m()),
+        ("‖E[r] − r_target‖ (m)", |s| s.miss_distance_m),
+        ("E[‖v‖] (cm/s)", |s| s.speed_cm_s.0),
+        ("E[θ] (deg)", |s| s.impact_angle_deg.0),
+        ("touchdown fraction", |s| s.landed_fraction),
+    ];
+    for (name, pick) in picks {
+        stats.row([
+            name.to_string(),
+            format!("{:.4}", pick(a)),
+            format!("{:.4}", pick(a_direct)),
+            format!("{:.4}", pick(b)),
+            format!("{:.4}", pick(b_direct)),
+        ]);
     }
+    stats.row([
+        "failed nodes / samples".to_string(),
+        design.start_chain.failed_nodes.to_string(),
+        design.start_direct.1.to_string(),
+        design.chain.failed_nodes.to_string(),
+        design.direct.1.to_string(),
+    ]);
     md.table(&stats);
     md.line(format!(
         "Constraints ({}): violation {:.4} at the end. Gradient check at the start (forward against central differences): worst relative difference {:.3e}.",

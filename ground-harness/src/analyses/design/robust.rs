@@ -561,6 +561,51 @@ fn chain_statistics<M: ChainModel>(
     Ok(statistics_of(model, &landings))
 }
 
+/// A touchdown position (body frame, m) and velocity (cm/s).
+pub type Landing = ([f64; 3], [f64; 3]);
+
+/// The statistics of the same Sobol' set as [`evaluate_chain`] pushed
+/// through the model's segments directly (no surrogate): the reference
+/// the chain's prediction is checked against, and the number of failed
+/// samples (touchdown before braking, or no touchdown after it).
+pub fn direct_statistics<M: ChainModel>(
+    model: &M,
+    config: &RobustConfig,
+    u: &DecisionVector,
+) -> Result<(LandingStatistics, usize), DesignError> {
+    model.check(u)?;
+    let inputs1 = config.uncertainty.deployment_inputs()?;
+    let braking = config.uncertainty.braking_inputs()?;
+    let sobol = Sobol;
+    let runs: Vec<(Landing, bool)> = (1..=config.samples)
+        .into_par_iter()
+        .map(|index| -> Result<(Landing, bool), DesignError> {
+            let quantile = |k: usize, spec: &InputSpec<f64>| -> Result<f64, DesignError> {
+                let p = sobol
+                    .point::<f64>(index, k)
+                    .ok_or_else(|| DesignError::NoSolution(format!("no Sobol' point {index}")))?;
+                Ok(to_physical_quantile(spec, p))
+            };
+            let xi1: Vec<f64> = inputs1
+                .iter()
+                .enumerate()
+                .map(|(k, spec)| quantile(k, spec))
+                .collect::<Result<_, _>>()?;
+            let xi2: Vec<f64> = braking
+                .iter()
+                .enumerate()
+                .map(|(k, spec)| quantile(6 + k, spec))
+                .collect::<Result<_, _>>()?;
+            let (state, failed1) = model.segment1(u, &xi1)?;
+            let (position, velocity, failed2) = model.segment2(u, &state, &xi2)?;
+            Ok(((position, velocity), failed1 || failed2))
+        })
+        .collect::<Result<_, _>>()?;
+    let landings: Vec<([f64; 3], [f64; 3])> = runs.iter().map(|(l, _)| *l).collect();
+    let failed = runs.iter().filter(|(_, f)| *f).count();
+    Ok((statistics_of(model, &landings), failed))
+}
+
 /// Landing statistics of touchdown positions (body, m) and velocities
 /// (cm/s).
 pub fn statistics_of<M: ChainModel>(
@@ -766,6 +811,12 @@ pub struct RobustDesign {
     pub gradient_check: GradientCheck,
     /// The nominal trajectory's outcome of the robust decision vector.
     pub nominal: FlightOutcome,
+    /// The same Sobol' set propagated directly at the design (no
+    /// surrogate; [`direct_statistics`]) and its failed samples: the
+    /// chain's error is the difference.
+    pub direct: (LandingStatistics, usize),
+    /// The same at the start design.
+    pub start_direct: (LandingStatistics, usize),
 }
 
 /// The NLP of the chain of `model` from `start`: the solution, its
@@ -840,6 +891,8 @@ pub fn robust_design(
     let (decision, chain, start_chain, report, gradient_check) =
         optimise(problem, config, start, on_iteration)?;
     let nominal = problem.fly(&decision)?;
+    let direct = direct_statistics(problem, config, &decision)?;
+    let start_direct = direct_statistics(problem, config, start)?;
     Ok(RobustDesign {
         decision,
         chain,
@@ -847,5 +900,7 @@ pub fn robust_design(
         report,
         gradient_check,
         nominal,
+        direct,
+        start_direct,
     })
 }

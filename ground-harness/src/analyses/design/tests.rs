@@ -183,3 +183,49 @@ fn the_transcription_and_the_solver_find_the_known_optimum_of_a_linear_stand_in(
     assert!((9.7..=10.1).contains(&sigma), "{sigma}");
     assert!(start_chain.statistics.largest_position_sigma_m() > 20.0);
 }
+
+#[test]
+fn the_chain_predicts_a_direct_monte_carlo_of_the_same_samples_for_small_errors() {
+    use super::robust::{RobustConfig, UncertaintyModel, direct_statistics, evaluate_chain};
+    // Errors a twentieth of the defaults: every node lands and the maps
+    // are smooth, so the level-2 chain should reproduce the direct
+    // propagation of the same 256 Sobol' samples closely.
+    let problem = crater_problem();
+    let point = default_point_design(&problem);
+    let config = RobustConfig {
+        uncertainty: UncertaintyModel {
+            position_3sigma_m: 5.0,
+            magnitude_3sigma_percent: 0.25,
+            pointing_3sigma_deg: 0.15,
+        },
+        samples: 256,
+        ..RobustConfig::default()
+    };
+    let chain = evaluate_chain(&problem, &config, &point.decision).unwrap();
+    let (direct, failed) = direct_statistics(&problem, &config, &point.decision).unwrap();
+    // Every sample lands directly; the chain's box corners may not (its
+    // box bounds the 6-D corners of the deployment errors).
+    assert_eq!(failed, 0);
+    assert!(
+        chain.failed_nodes <= 2,
+        "{} failed nodes",
+        chain.failed_nodes
+    );
+    let (c, d) = (&chain.statistics, &direct);
+    // Measured on this case: 0.55 m, σ 2.89 against 2.48 m, 0.07 cm/s,
+    // 0.15°; the limits are about twice that.
+    let mean_gap = crate::vector::distance(c.mean_position_m, d.mean_position_m);
+    assert!(mean_gap < 1.0, "mean touchdown {mean_gap} m apart");
+    let (cs, ds) = (c.largest_position_sigma_m(), d.largest_position_sigma_m());
+    assert!((cs - ds).abs() < 0.3 * ds, "σ {cs} against {ds} m");
+    assert!(
+        (c.speed_cm_s.0 - d.speed_cm_s.0).abs() < 0.15,
+        "{c:?} {d:?}"
+    );
+    assert!(
+        (c.impact_angle_deg.0 - d.impact_angle_deg.0).abs() < 0.3,
+        "{c:?} {d:?}"
+    );
+    assert_eq!(d.landed_fraction, 1.0);
+    assert_eq!(c.landed_fraction, 1.0);
+}
