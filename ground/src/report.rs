@@ -201,9 +201,15 @@ impl Markdown {
         self
     }
 
-    /// A table: the header row and alignment line, then the rows.
+    /// A table: the header row and alignment line, then the rows, set off
+    /// by blank lines (a table right after a paragraph line, or a line
+    /// right after a table, would be read as one block).
     pub fn table(&mut self, table: &Table) -> &mut Self {
+        if !self.text.is_empty() && !self.text.ends_with("\n\n") {
+            self.text.push('\n');
+        }
         self.text.push_str(&table.to_string());
+        self.text.push('\n');
         self
     }
 

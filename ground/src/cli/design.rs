@@ -406,6 +406,7 @@ struct DesignFile {
     deployment_distance_m: f64,
     window_h: f64,
     scenario: serde_json::Value,
+    predicted: Option<ground_harness::analyses::design::robust::LandingStatistics>,
 }
 
 fn read_design(path: &std::path::Path) -> Result<DesignFile, CliError> {
@@ -442,6 +443,7 @@ fn read_design(path: &std::path::Path) -> Result<DesignFile, CliError> {
         deployment_distance_m: number("/deployment/distance_m")?,
         window_h: number("/window_h").unwrap_or(12.0),
         scenario: value["scenario"].clone(),
+        predicted: serde_json::from_value(value["predicted"]["statistics"].clone()).ok(),
     })
 }
 
@@ -772,6 +774,60 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
     }
     md.table(&table);
     md.line("Touched down: a first touchdown on Dimorphos within the window (not escaped, not on Didymos, not in flight); settled: at rest on Dimorphos at the end. Fractions ± binomial 1σ. Latitude, longitude (circular), angle and speed at the first touchdown, mean ± 1σ; footprint: 3σ semi-axes of the first touchdowns in the target's tangent plane; mean miss: |mean touchdown − target|.");
+    let predicted: Vec<&ValidationRun> = results
+        .iter()
+        .filter(|r| r.1 == tables::SurfaceModel::Smooth && designs[r.0].predicted.is_some())
+        .collect();
+    if !predicted.is_empty() {
+        md.heading("The surrogate chain's prediction against the Monte Carlo (smooth surface)");
+        md.line("The prediction is the design file's (first touchdown of the chain's Sobol' set, a miss counted at its closest approach, nominal dynamics, no restitution); the Monte Carlo counts first touchdowns only.");
+        let mut table = Table::new(&[
+            ("design", Align::Left),
+            ("statistic", Align::Left),
+            ("chain", Align::Right),
+            ("Monte Carlo", Align::Right),
+            ("error", Align::Right),
+        ]);
+        for (index, _, stats, _) in predicted {
+            let Some(chain) = &designs[*index].predicted else {
+                continue;
+            };
+            let rows = [
+                (
+                    "touchdown fraction",
+                    chain.landed_fraction,
+                    Some(stats.touched_down.fraction),
+                ),
+                (
+                    "mean touchdown speed (cm/s)",
+                    chain.speed_cm_s.0,
+                    stats.speed_cm_s.map(|v| v.mean),
+                ),
+                (
+                    "mean impact angle (deg)",
+                    chain.impact_angle_deg.0,
+                    stats.impact_angle_deg.map(|v| v.mean),
+                ),
+                (
+                    "largest position σ per axis (m)",
+                    chain.largest_position_sigma_m(),
+                    stats
+                        .position_sigma_m
+                        .map(|s| s.iter().copied().fold(0.0, f64::max)),
+                ),
+            ];
+            for (name, chain_value, mc) in rows {
+                table.row([
+                    designs[*index].kind.clone(),
+                    name.to_string(),
+                    format!("{chain_value:.4}"),
+                    mc.map_or("–".into(), |v| format!("{v:.4}")),
+                    mc.map_or("–".into(), |v| format!("{:+.4}", chain_value - v)),
+                ]);
+            }
+        }
+        md.table(&table);
+    }
     let json: Vec<serde_json::Value> = results
         .iter()
         .map(|(index, surface, stats, _)| {

@@ -134,6 +134,8 @@ pub struct ValidationStatistics {
     pub mean_miss_m: Option<f64>,
     /// Mean distance of the first touchdowns from the target (m).
     pub mean_distance_m: Option<f64>,
+    /// Standard deviation of the first touchdowns per body axis (m).
+    pub position_sigma_m: Option<[f64; 3]>,
 }
 
 /// The rock model of a surface model with the scenario's fitted tilts.
@@ -412,6 +414,17 @@ pub fn statistics(problem: &DesignProblem, samples: &[ValidationSample]) -> Vali
         .map(MeanSigma::from),
         speed_cm_s: of(touchdowns.iter().map(|t| t.speed_cm_s).collect()),
         impact_angle_deg: of(touchdowns.iter().map(|t| t.impact_angle_deg).collect()),
+        position_sigma_m: (touchdowns.len() > 1).then(|| {
+            std::array::from_fn(|k| {
+                Summary::of(
+                    &touchdowns
+                        .iter()
+                        .map(|t| t.position_m[k])
+                        .collect::<Vec<_>>(),
+                )
+                .map_or(0.0, |s| s.standard_deviation)
+            })
+        }),
         footprint_3sigma_m: footprint,
         mean_miss_m: mean_miss,
         mean_distance_m: mean_distance,
