@@ -116,6 +116,32 @@ fn point_robust_and_validate_chain_through_their_design_files() {
         robust.to_str().unwrap(),
     ]);
     let robust_file = robust.join("design.json");
+    // The same NLP with the statistics of direct propagation.
+    let direct = root.join("direct");
+    run(&[
+        "design",
+        "robust",
+        "--point",
+        point_file.to_str().unwrap(),
+        "--statistics",
+        "direct",
+        "--samples",
+        "16",
+        "--segment1-level",
+        "1",
+        "--segment2-level",
+        "1",
+        "--max-evaluations",
+        "3",
+        "--quiet",
+        "--out",
+        direct.to_str().unwrap(),
+    ]);
+    let summary = std::fs::read_to_string(direct.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("direct propagation of the Sobol' samples"),
+        "{summary}"
+    );
     let design: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&robust_file).unwrap()).unwrap();
     assert_eq!(design["kind"], "robust");

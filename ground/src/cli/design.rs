@@ -14,7 +14,7 @@ use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::design::Touchdown;
 use ground_harness::analyses::design::point::{PointDesign, PointDesignConfig, point_design};
 use ground_harness::analyses::design::robust::{
-    CONSTRAINT_NAMES, RobustConfig, UncertaintyModel, robust_design,
+    CONSTRAINT_NAMES, RobustConfig, StatisticsSource, UncertaintyModel, robust_design,
 };
 use ground_harness::analyses::design::solver::{Solver, SolverSettings};
 use ground_harness::analyses::design::validate::{
@@ -79,6 +79,15 @@ impl UncertaintyArgs {
     }
 }
 
+/// Where the robust NLP's statistics come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StatisticsArg {
+    /// The NCI chain.
+    Chain,
+    /// Direct propagation of the Sobol' samples.
+    Direct,
+}
+
 /// Arguments of `ground design robust`.
 #[derive(Debug, clap::Args)]
 pub struct RobustArgs {
@@ -112,6 +121,11 @@ pub struct RobustArgs {
     /// NLP solver.
     #[arg(long, value_enum, default_value = "slsqp")]
     pub solver: SolverArg,
+    /// Where the NLP's landing statistics come from: the NCI chain, or the
+    /// same Sobol' samples propagated directly (Monte Carlo in the loop,
+    /// for comparison).
+    #[arg(long, value_enum, default_value = "chain")]
+    pub statistics: StatisticsArg,
     /// Most function calls of the solver (SLSQP adds 7 finite-difference
     /// evaluations of the chain to each gradient call).
     #[arg(long, default_value_t = 2000)]
@@ -525,6 +539,10 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
             max_evaluations: args.max_evaluations.max(1),
             ..SolverSettings::default()
         },
+        statistics: match args.statistics {
+            StatisticsArg::Chain => StatisticsSource::Chain,
+            StatisticsArg::Direct => StatisticsSource::Direct,
+        },
     };
     let pool = thread_pool(args.threads)?;
     let mut report = Report::new(args.out.as_deref(), "design-robust")?;
@@ -590,7 +608,11 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
     let mut md = Markdown::new();
     md.title("Robust design");
     md.line(format!(
-        "NCI in the transcription: segment 1 level {} ({} nodes), segment 2 level {} ({} nodes), {} Sobol' samples; {} iterations, {} chain evaluations, status {}, {:.1} s.",
+        "NLP statistics from {}; segment 1 level {} ({} nodes), segment 2 level {} ({} nodes), {} Sobol' samples; {} iterations, {} evaluations, status {}, {:.1} s.",
+        match config.statistics {
+            StatisticsSource::Chain => "the NCI chain",
+            StatisticsSource::Direct => "direct propagation of the Sobol' samples (Monte Carlo in the loop)",
+        },
         config.segment1_level,
         design.chain.nodes.0,
         config.segment2_level,

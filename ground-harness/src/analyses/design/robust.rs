@@ -173,6 +173,19 @@ pub struct RobustConfig {
     pub max_mean_impact_angle_deg: f64,
     /// The NLP solver.
     pub solver: SolverSettings,
+    /// Where the NLP's statistics come from.
+    pub statistics: StatisticsSource,
+}
+
+/// Where the NLP's landing statistics come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StatisticsSource {
+    /// The NCI chain (model.md §5.3; the default).
+    Chain,
+    /// The same Sobol' samples propagated directly ([`direct_statistics`]):
+    /// a Monte Carlo in the loop, for comparison with the chain.
+    Direct,
 }
 
 impl Default for RobustConfig {
@@ -186,6 +199,7 @@ impl Default for RobustConfig {
             max_mean_speed_cm_s: 10.0,
             max_mean_impact_angle_deg: 25.0,
             solver: SolverSettings::default(),
+            statistics: StatisticsSource::Chain,
         }
     }
 }
@@ -717,7 +731,11 @@ pub fn variable_bounds(start: &DecisionVector, window_h: f64) -> Vec<(f64, f64)>
 
 /// The NLP's evaluation of a chain evaluation (module docs).
 pub fn nlp_evaluation(config: &RobustConfig, chain: &ChainEvaluation) -> Evaluation {
-    let s = &chain.statistics;
+    statistics_evaluation(config, &chain.statistics)
+}
+
+/// The NLP's evaluation of landing statistics.
+pub fn statistics_evaluation(config: &RobustConfig, s: &LandingStatistics) -> Evaluation {
     Evaluation {
         objective: s.largest_position_sigma_m(),
         constraints: vec![
@@ -863,10 +881,13 @@ pub fn optimise<M: ChainModel>(
     let gradient_check = gradient_check(model, config, start)?;
     let start_chain = evaluate_chain(model, config, start)?;
     let evaluate = |x: &[f64]| -> Result<Evaluation, DesignError> {
-        Ok(nlp_evaluation(
-            config,
-            &evaluate_chain(model, config, &from_variables(x))?,
-        ))
+        let u = from_variables(x);
+        Ok(match config.statistics {
+            StatisticsSource::Chain => nlp_evaluation(config, &evaluate_chain(model, config, &u)?),
+            StatisticsSource::Direct => {
+                statistics_evaluation(config, &direct_statistics(model, config, &u)?.0)
+            }
+        })
     };
     let nlp = Problem {
         bounds: variable_bounds(start, model.window_h()),
