@@ -53,6 +53,8 @@ fn invalid_flags_are_reported_by_name() {
         ("--deployment-distance-m", "100"),
         ("--min-braking-lead-h", "0"),
         ("--hours", "nan"),
+        ("--max-braking-time-h", "0.2"),
+        ("--max-braking-lead-h", "0.1"),
     ] {
         let out = scratch("bad");
         let output = ground(&[
@@ -116,6 +118,31 @@ fn point_robust_and_validate_chain_through_their_design_files() {
         robust.to_str().unwrap(),
     ]);
     let robust_file = robust.join("design.json");
+    // A robust run into the point design's directory would overwrite its
+    // input; so would --samples beyond the cap hold too much. Both refused,
+    // and the point design file is intact.
+    let before = std::fs::read(&point_file).unwrap();
+    for extra in [
+        vec!["--out", point.to_str().unwrap()],
+        vec!["--samples", "2000000", "--out", robust.to_str().unwrap()],
+    ] {
+        let mut args = vec![
+            "design",
+            "robust",
+            "--point",
+            point_file.to_str().unwrap(),
+            "--quiet",
+        ];
+        args.extend(extra.iter().copied());
+        let output = ground(&args);
+        assert!(!output.status.success(), "{args:?} accepted");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            stderr.contains("--out") || stderr.contains("--samples"),
+            "{stderr}"
+        );
+    }
+    assert_eq!(std::fs::read(&point_file).unwrap(), before);
     // The same NLP with the statistics of direct propagation.
     let direct = root.join("direct");
     run(&[

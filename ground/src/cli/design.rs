@@ -409,6 +409,33 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
     report.finish(&md.finish())
 }
 
+/// Most Sobol' samples of the robust design's statistics (2²⁰: the
+/// statistics hold every sample in memory at each evaluation).
+const MAX_CHAIN_SAMPLES: u32 = 1 << 20;
+
+/// Refuse an output directory that would overwrite the input design file
+/// `input` (a run's `design.json` written over the file it started from).
+fn refuse_overwriting(
+    input: &std::path::Path,
+    out: Option<&std::path::Path>,
+    command: &str,
+) -> Result<(), CliError> {
+    let out = out.map_or_else(|| PathBuf::from("out").join(command), PathBuf::from);
+    let target = out.join("design.json");
+    let same = match (std::fs::canonicalize(input), std::fs::canonicalize(&target)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same {
+        return Err(CliError::Argument(format!(
+            "--out {}: would overwrite the input design file {}",
+            out.display(),
+            input.display()
+        )));
+    }
+    Ok(())
+}
+
 /// A design file read back: its kind, decision vector, target and
 /// deployment distance, and the scenario it was made in.
 struct DesignFile {
@@ -507,9 +534,14 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
     let scenario = args.scenario.load()?;
     let point = read_design(&args.point)?;
     let problem = problem_of(&point, &scenario)?;
-    if args.samples == 0 {
-        return Err(argument("--samples", 0, "at least 1"));
+    if !(1..=MAX_CHAIN_SAMPLES).contains(&args.samples) {
+        return Err(argument(
+            "--samples",
+            args.samples,
+            &format!("1 to {MAX_CHAIN_SAMPLES} Sobol' samples"),
+        ));
     }
+    refuse_overwriting(&args.point, args.out.as_deref(), "design-robust")?;
     for (flag, level) in [
         ("--segment1-level", args.segment1_level),
         ("--segment2-level", args.segment2_level),
@@ -686,8 +718,15 @@ type ValidationRun = (
 
 fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
     let scenario = args.scenario.load()?;
-    if args.samples == 0 {
-        return Err(argument("--samples", 0, "at least 1"));
+    if !(1..=ranges::MAX_SAMPLES).contains(&args.samples) {
+        return Err(argument(
+            "--samples",
+            args.samples,
+            &format!(
+                "1 to {} samples per design and surface model",
+                ranges::MAX_SAMPLES
+            ),
+        ));
     }
     let designs: Vec<DesignFile> = args
         .designs

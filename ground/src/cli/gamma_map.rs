@@ -4,7 +4,7 @@
 //! boundary v_max(θ) as flight-table images (model.md §5.1).
 
 use super::CliError;
-use super::args::{argument, check_flag, ranges, thread_pool};
+use super::args::{argument, check_flag, progress_bar, ranges, thread_pool};
 use super::scenario::ScenarioArgs;
 use crate::plots::{
     ColourScale, Curve, EllipseOutline, ErrorBarSeries, Figure, HeatMap, HeatMapOptions, MapMarker,
@@ -19,9 +19,7 @@ use ground_harness::analyses::gamma_map::{
 };
 use ground_harness::contact::OutcomeKind;
 use ground_harness::results_file::WriteMode;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 use tables::SurfaceModel;
@@ -257,19 +255,6 @@ fn check_cells(args: &GammaMapArgs, config: &GammaMapConfig) -> Result<Vec<(f64,
     Ok(cells)
 }
 
-fn progress_bar(quiet: bool) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(0);
-    if let Ok(style) =
-        ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} {msg}  ETA {eta}")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
-}
-
 /// Run `ground gamma-map`.
 pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
     let started = Instant::now();
@@ -285,7 +270,7 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
     } else {
         WriteMode::Fresh
     };
-    let bar = progress_bar(args.quiet);
+    let bar = progress_bar(args.quiet, 0, "");
     bar.set_message("cells");
     let on_progress = |p: MapProgress| {
         if p.computed == 0 {
@@ -308,7 +293,7 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
         .iter()
         .flat_map(|s| checks.iter().map(move |(v, a)| (*s, *v, *a)))
         .collect();
-    let check_bar = progress_bar(args.quiet);
+    let check_bar = progress_bar(args.quiet, 0, "");
     check_bar.set_message("Monte Carlo check cells");
     check_bar.set_length(jobs.len() as u64);
     let results: Result<Vec<CellCheck>, GammaMapError> = pool.install(|| {

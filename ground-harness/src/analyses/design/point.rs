@@ -294,7 +294,7 @@ pub fn point_design(
     let window_h = problem.units().time_to_h(problem.window());
     if !(t_low > 0.0 && t_high > t_low && t_high + config.max_braking_lead_h < window_h) {
         return Err(DesignError::Parameter {
-            name: "--braking-time-range-h",
+            name: "--min-braking-time-h/--max-braking-time-h",
             value: format!("{t_low}..{t_high}"),
             expected: format!(
                 "0 < start < end, end + the braking lead ({} h) inside the window ({window_h} h)",

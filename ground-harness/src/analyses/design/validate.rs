@@ -22,7 +22,7 @@ use super::robust::{UncertaintyModel, executed_cm_s};
 use super::{DecisionVector, DesignError, DesignProblem, Touchdown};
 use crate::contact::{ContactParameters, DrawKey, OutcomeKind, RockModel as ContactRockModel};
 use crate::monte_carlo::Summary;
-use crate::propagation::{ImpactMode, Propagator, Request, scenario_contact_parameters};
+use crate::propagation::{ImpactMode, Request, scenario_contact_parameters};
 use crate::scenario::{RockModel, RockTilts, Scenario};
 use crate::vector::{add, distance, dot, orthonormal_basis, sub};
 
@@ -326,11 +326,6 @@ impl<'a> Validation<'a> {
                 sample
             })
             .collect()
-    }
-
-    /// The propagator of the nominal dynamics.
-    pub fn propagator(&self) -> &Propagator {
-        self.problem.propagator()
     }
 }
 
