@@ -100,11 +100,88 @@ fn point_robust_and_validate_chain_through_their_design_files() {
         point.to_str().unwrap(),
     ]);
     let point_file = point.join("design.json");
+    // A small γ̃ map: its settle limit replaces the speed limit of the
+    // robust design, and validate draws the touchdowns on it.
+    let map = root.join("map");
+    run(&[
+        "gamma-map",
+        "--speed-min-cm-s",
+        "2",
+        "--speed-max-cm-s",
+        "10",
+        "--speed-step-cm-s",
+        "4",
+        "--angle-max-deg",
+        "60",
+        "--angle-step-deg",
+        "30",
+        "--level",
+        "1",
+        "--surfaces",
+        "smooth,nominal-rocks",
+        "--check-cells",
+        "2:0",
+        "--check-samples",
+        "4",
+        "--quiet",
+        "--out",
+        map.to_str().unwrap(),
+    ]);
+    let boundary = std::fs::read_to_string(map.join("settle_boundary.csv")).unwrap();
+    // The limit: the smallest v_max at the grid angles up to 25° (only 0°
+    // here) over both surfaces.
+    let expected_limit = boundary
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(1) == Some("0"))
+        .map(|l| l.split(',').nth(2).unwrap().parse::<f64>().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert!(expected_limit.is_finite(), "{boundary}");
+    // Both a speed flag and a map: refused, naming both.
+    let output = ground(&[
+        "design",
+        "robust",
+        "--point",
+        point_file.to_str().unwrap(),
+        "--map",
+        map.to_str().unwrap(),
+        "--max-mean-speed-cm-s",
+        "8",
+        "--quiet",
+        "--out",
+        root.join("refused").to_str().unwrap(),
+    ]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("--max-mean-speed-cm-s") && stderr.contains("--map"),
+        "{stderr}"
+    );
+    // A directory that is not a map: refused, naming --map and the file.
+    let output = ground(&[
+        "design",
+        "robust",
+        "--point",
+        point_file.to_str().unwrap(),
+        "--map",
+        point.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        root.join("refused").to_str().unwrap(),
+    ]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("--map") && stderr.contains("spec.json"),
+        "{stderr}"
+    );
     run(&[
         "design",
         "robust",
         "--point",
         point_file.to_str().unwrap(),
+        "--map",
+        map.to_str().unwrap(),
         "--segment1-level",
         "1",
         "--segment2-level",
@@ -172,6 +249,18 @@ fn point_robust_and_validate_chain_through_their_design_files() {
     let design: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&robust_file).unwrap()).unwrap();
     assert_eq!(design["kind"], "robust");
+    assert_eq!(
+        design["config"]["max_mean_speed_cm_s"].as_f64(),
+        Some(expected_limit)
+    );
+    assert!(
+        design["speed_limit_source"]
+            .as_str()
+            .unwrap()
+            .contains("γ̃ map"),
+        "{}",
+        design["speed_limit_source"]
+    );
     // 20 solver calls, each with at most 7 finite differences, plus the
     // final evaluation.
     let evaluations = design["solver"]["evaluations"].as_u64().unwrap();
@@ -187,6 +276,8 @@ fn point_robust_and_validate_chain_through_their_design_files() {
             "30",
             "--threads",
             threads,
+            "--map",
+            map.to_str().unwrap(),
             "--quiet",
             "--out",
             validate.join(threads).to_str().unwrap(),
@@ -200,6 +291,8 @@ fn point_robust_and_validate_chain_through_their_design_files() {
             "landing_sites.png",
             "touchdown_speed.png",
             "impact_angle.png",
+            "gamma_touchdowns_smooth.png",
+            "gamma_touchdowns_nominal-rocks.png",
             "summary.md",
         ],
     );

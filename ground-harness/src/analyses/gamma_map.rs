@@ -910,7 +910,9 @@ pub fn gamma_of_states(
 }
 
 mod cells_file;
+mod map_directory;
 #[cfg(test)]
 mod tests;
 
 pub use cells_file::{CELLS_FILE, MapProgress, MapRun, SPEC_FILE, cells_header, format_cell};
+pub use map_directory::{BOUNDARY_FILE, BoundaryPoint, MapDirectory};

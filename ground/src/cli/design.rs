@@ -7,8 +7,8 @@ use super::args::thread_pool;
 use super::args::{argument, check_flag};
 use super::scenario::ScenarioArgs;
 use crate::plots::{
-    Curve, EllipseOutline, Figure, Histogram, PointSeries, histogram_with_curve,
-    scatter_projections_series,
+    ColourScale, Curve, EllipseOutline, Figure, HeatMap, HeatMapOptions, Histogram, MapPoints,
+    PointSeries, heat_map, histogram_with_curve, scatter_projections_series,
 };
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::design::Touchdown;
@@ -21,7 +21,7 @@ use ground_harness::analyses::design::validate::{
     MeanSigma, Validation, ValidationConfig, ValidationSample, ValidationStatistics, statistics,
 };
 use ground_harness::analyses::design::{DecisionVector, DesignError, DesignProblem};
-use ground_harness::analyses::gamma_map::{SURFACE_MODELS, surface_name};
+use ground_harness::analyses::gamma_map::{MapDirectory, SURFACE_MODELS, surface_name};
 use ground_harness::valid_range::inputs as ranges;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -112,9 +112,14 @@ pub struct RobustArgs {
     /// Limit of |E[r_land] − r_target| (m).
     #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
     pub max_miss_m: f64,
-    /// Limit of E[|v_land|] (cm/s).
-    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
-    pub max_mean_speed_cm_s: f64,
+    /// Limit of E[|v_land|] (cm/s; default 10, or the map's with --map).
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_mean_speed_cm_s: Option<f64>,
+    /// A γ̃ map's directory (`ground gamma-map`): the speed limit becomes
+    /// the smallest v_max over its surface models at the grid angles up to
+    /// the angle limit.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
     /// Limit of E[θ_land] (deg).
     #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
     pub max_mean_impact_angle_deg: f64,
@@ -162,6 +167,10 @@ pub struct ValidateArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// A γ̃ map's directory (`ground gamma-map`): the first touchdowns
+    /// are drawn on its maps (gamma_touchdowns_<surface>.png).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
     /// Output directory (default out/design-validate).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -204,9 +213,14 @@ pub struct PointArgs {
     /// default the scenario's, 2000 m).
     #[arg(long, allow_negative_numbers = true)]
     pub deployment_distance_m: Option<f64>,
-    /// Largest touchdown speed (cm/s).
-    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
-    pub max_speed_cm_s: f64,
+    /// Largest touchdown speed (cm/s; default 10, or the map's with --map).
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_speed_cm_s: Option<f64>,
+    /// A γ̃ map's directory (`ground gamma-map`): the speed limit becomes
+    /// the smallest v_max over its surface models at the grid angles up to
+    /// the angle limit.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
     /// Largest impact angle (deg from the inward normal).
     #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
     pub max_impact_angle_deg: f64,
@@ -238,6 +252,51 @@ pub struct PointArgs {
     /// No per-iteration progress.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// Default touchdown-speed limit without a map (cm/s, model.md §5.3).
+const DEFAULT_SPEED_LIMIT_CM_S: f64 = 10.0;
+
+/// The speed limit of `speed_flag` (its value, or the default) or, with
+/// `--map`, the map's, and where it came from.
+fn speed_limit(
+    speed_flag: &'static str,
+    speed: Option<f64>,
+    map: Option<&std::path::Path>,
+    max_impact_angle_deg: f64,
+) -> Result<(f64, String), CliError> {
+    match (speed, map) {
+        (Some(_), Some(_)) => Err(CliError::Argument(format!(
+            "{speed_flag} and --map both set the speed limit: give one"
+        ))),
+        (Some(v), None) => Ok((
+            check_flag(speed_flag, v, ranges::TOUCHDOWN_SPEED_CM_S)?,
+            speed_flag.to_string(),
+        )),
+        (None, None) => Ok((DEFAULT_SPEED_LIMIT_CM_S, "default".to_string())),
+        (None, Some(directory)) => {
+            let map = MapDirectory::read(directory)
+                .map_err(|e| CliError::Argument(format!("--map {}: {e}", directory.display())))?;
+            let limit = map.speed_limit_cm_s(max_impact_angle_deg).ok_or_else(|| {
+                CliError::Argument(format!(
+                    "--map {}: some surface model has no settling speed at an angle up to {max_impact_angle_deg}°",
+                    directory.display()
+                ))
+            })?;
+            Ok((
+                limit,
+                format!(
+                    "γ̃ map {}: smallest v_max over {} at angles ≤ {max_impact_angle_deg}°",
+                    directory.display(),
+                    map.surfaces
+                        .iter()
+                        .map(|s| surface_name(*s))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ))
+        }
+    }
 }
 
 fn design_error(error: DesignError) -> CliError {
@@ -280,8 +339,14 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
         window_h,
     )
     .map_err(design_error)?;
+    let (max_speed_cm_s, speed_limit_source) = speed_limit(
+        "--max-speed-cm-s",
+        args.max_speed_cm_s,
+        args.map.as_deref(),
+        args.max_impact_angle_deg,
+    )?;
     let config_for = |solver: Solver| PointDesignConfig {
-        max_speed_cm_s: args.max_speed_cm_s,
+        max_speed_cm_s,
         max_impact_angle_deg: args.max_impact_angle_deg,
         min_braking_lead_h: args.min_braking_lead_h,
         max_braking_lead_h: args.max_braking_lead_h,
@@ -342,6 +407,7 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
         "window_h": window_h,
         "uncertainty": serde_json::Value::Null,
         "config": config,
+        "speed_limit_source": speed_limit_source,
         "solver": design.report,
         "decision": design.decision,
         "total_delta_v_cm_s": design.decision.total_delta_v_cm_s(),
@@ -355,11 +421,11 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
     let mut md = Markdown::new();
     md.title("Point design");
     md.line(format!(
-        "Deployment on the synodic +x axis {:.1} m from the barycentre, at rest; target ({}°, {}°). Angles in the synodic frame: azimuth in the x–y plane from +x towards +y, elevation towards +z. Minimum total Δv with touchdown speed ≤ {} cm/s, impact angle ≤ {}°, braking {}–{} h before touchdown, braking time {}–{} h.",
+        "Deployment on the synodic +x axis {:.1} m from the barycentre, at rest; target ({}°, {}°). Angles in the synodic frame: azimuth in the x–y plane from +x towards +y, elevation towards +z. Minimum total Δv with touchdown speed ≤ {} cm/s ({speed_limit_source}), impact angle ≤ {}°, braking {}–{} h before touchdown, braking time {}–{} h.",
         problem.deployment_distance_m(),
         args.latitude_deg,
         args.longitude_deg,
-        args.max_speed_cm_s,
+        max_speed_cm_s,
         args.max_impact_angle_deg,
         args.min_braking_lead_h,
         args.max_braking_lead_h,
@@ -550,17 +616,19 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
             return Err(argument(flag, level, "a sparse-grid level in 0..=4"));
         }
     }
+    let (max_mean_speed_cm_s, speed_limit_source) = speed_limit(
+        "--max-mean-speed-cm-s",
+        args.max_mean_speed_cm_s,
+        args.map.as_deref(),
+        args.max_mean_impact_angle_deg,
+    )?;
     let config = RobustConfig {
         uncertainty: args.uncertainty.model()?,
         segment1_level: args.segment1_level,
         segment2_level: args.segment2_level,
         samples: args.samples,
         max_miss_m: check_flag("--max-miss-m", args.max_miss_m, ranges::POSITION_SIGMA_M)?,
-        max_mean_speed_cm_s: check_flag(
-            "--max-mean-speed-cm-s",
-            args.max_mean_speed_cm_s,
-            ranges::TOUCHDOWN_SPEED_CM_S,
-        )?,
+        max_mean_speed_cm_s,
         max_mean_impact_angle_deg: check_flag(
             "--max-mean-impact-angle-deg",
             args.max_mean_impact_angle_deg,
@@ -611,6 +679,7 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
         "start": args.point.display().to_string(),
         "uncertainty": config.uncertainty,
         "config": config,
+        "speed_limit_source": speed_limit_source,
         "solver": design.report,
         "gradient_check": design.gradient_check,
         "decision": design.decision,
@@ -654,6 +723,10 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
         design.report.evaluations,
         design.report.status,
         wall_time_s
+    ));
+    md.line(format!(
+        "Constraints: |E[r] − r_target| < {} m, E[|v|] < {} cm/s ({speed_limit_source}), E[θ] < {}°.",
+        config.max_miss_m, config.max_mean_speed_cm_s, config.max_mean_impact_angle_deg
     ));
     let mut table = Table::new(&[("variable", Align::Left), ("value", Align::Right)]);
     decision_rows(&mut table, &design.decision);
@@ -733,6 +806,14 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
         .iter()
         .map(|p| read_design(p))
         .collect::<Result<_, _>>()?;
+    let map = args
+        .map
+        .as_deref()
+        .map(|directory| {
+            MapDirectory::read(directory)
+                .map_err(|e| CliError::Argument(format!("--map {}: {e}", directory.display())))
+        })
+        .transpose()?;
     let config = ValidationConfig {
         uncertainty: args.uncertainty.model()?,
         samples: args.samples,
@@ -905,6 +986,16 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
     if let Some(problem) = &first_problem {
         validation_figures(&mut report, &designs, &results, problem)?;
     }
+    if let Some(map) = &map {
+        touchdowns_on_maps(&mut report, map, &designs, &results)?;
+        md.line(format!(
+            "gamma_touchdowns_<surface>.png: the first touchdowns (impact angle, speed) of every design drawn on the γ̃ map of {} (site ({}°, {}°), azimuth {}°; the touchdowns' own sites differ) with its settle boundary v_max per angle; touchdowns outside the map's grid are counted in the legend, not drawn.",
+            map.directory.display(),
+            map.latitude_deg,
+            map.longitude_deg,
+            map.azimuth_deg
+        ));
+    }
     report.csv(
         "validation.csv",
         [
@@ -966,6 +1057,135 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
     report.finish(&md.finish())
 }
 
+/// γ̃ is drawn on a log scale; values below this are drawn at it.
+const GAMMA_FLOOR: f64 = 1e-6;
+
+/// The first touchdowns (impact angle, speed) of every design on each
+/// surface model the map has, drawn on that surface's γ̃ map with the
+/// map's v_max per angle.
+fn touchdowns_on_maps(
+    report: &mut Report,
+    map: &MapDirectory,
+    designs: &[DesignFile],
+    results: &[ValidationRun],
+) -> Result<(), CliError> {
+    let (Some(angle_lo), Some(angle_hi), Some(speed_lo), Some(speed_hi)) = (
+        map.impact_angles_deg.first(),
+        map.impact_angles_deg.last(),
+        map.speeds_cm_s.first(),
+        map.speeds_cm_s.last(),
+    ) else {
+        return Ok(());
+    };
+    for surface in &map.surfaces {
+        let points: Vec<MapPoints> = results
+            .iter()
+            .filter(|r| r.1 == *surface)
+            .map(|(index, _, _, samples)| {
+                let points: Vec<(f64, f64)> = samples
+                    .iter()
+                    .filter_map(|s| {
+                        s.first_touchdown
+                            .map(|t| (t.impact_angle_deg, t.speed_cm_s))
+                    })
+                    .collect();
+                let inside = points
+                    .iter()
+                    .filter(|(a, v)| {
+                        (*angle_lo..=*angle_hi).contains(a) && (*speed_lo..=*speed_hi).contains(v)
+                    })
+                    .count();
+                MapPoints {
+                    label: format!(
+                        "{}: {inside} of {} touchdowns in the map",
+                        designs[*index].kind,
+                        points.len()
+                    ),
+                    points,
+                    colour_index: *index,
+                }
+            })
+            .collect();
+        if points.is_empty() {
+            continue;
+        }
+        let boundary: Vec<(f64, f64)> = map
+            .boundary
+            .iter()
+            .filter(|p| p.surface == *surface)
+            .filter_map(|p| p.v_max_cm_s.map(|v| (p.impact_angle_deg, v)))
+            .collect();
+        let heat = HeatMap {
+            x: map.impact_angles_deg.clone(),
+            y: map.speeds_cm_s.clone(),
+            values: map
+                .gamma_grid(*surface)
+                .into_iter()
+                .map(|row| {
+                    row.into_iter()
+                        .map(|v| v.map(|g| g.max(GAMMA_FLOOR)))
+                        .collect()
+                })
+                .collect(),
+        };
+        let options = HeatMapOptions {
+            scale: ColourScale::Log,
+            colour_label: "gamma~".into(),
+            contour: None,
+            curves: if boundary.is_empty() {
+                Vec::new()
+            } else {
+                vec![Curve {
+                    label: "v_max per angle".into(),
+                    points: boundary,
+                }]
+            },
+            markers: Vec::new(),
+            points,
+        };
+        let name = format!("gamma_touchdowns_{}.png", surface_name(*surface));
+        let title = format!(
+            "first touchdowns on the gamma~ map, {} (map site ({}°, {}°))",
+            surface_name(*surface),
+            map.latitude_deg,
+            map.longitude_deg
+        );
+        report.figure(&name, |path| {
+            heat_map(
+                &Figure::new(path, title),
+                "impact angle (deg)",
+                "touchdown speed (cm/s)",
+                &heat,
+                &options,
+            )
+        })?;
+    }
+    Ok(())
+}
+
+/// Sample mean and covariance (m, m²) of at least two points.
+fn mean_and_covariance(points_m: &[[f64; 3]]) -> Option<([f64; 3], [[f64; 3]; 3])> {
+    if points_m.len() < 2 {
+        return None;
+    }
+    let n = points_m.len() as f64;
+    let mut mean = [0.0; 3];
+    for p in points_m {
+        for k in 0..3 {
+            mean[k] += p[k] / n;
+        }
+    }
+    let mut covariance = [[0.0; 3]; 3];
+    for p in points_m {
+        for i in 0..3 {
+            for j in 0..3 {
+                covariance[i][j] += (p[i] - mean[i]) * (p[j] - mean[j]) / (n - 1.0);
+            }
+        }
+    }
+    Some((mean, covariance))
+}
+
 /// Figures of a validation: first touchdowns of every design on the
 /// smooth surface in three projections about Dimorphos, and histograms
 /// of touchdown speed and impact angle (counts on shared bins; the first
@@ -1011,12 +1231,26 @@ fn validation_figures(
     });
     let units = problem.units();
     let axes = problem.propagator().dimorphos().surface().semi_axes();
-    let dimorphos = EllipseOutline {
-        label: "Dimorphos".into(),
-        centre_m: [0.0; 3],
-        semi_axes_m: axes.map(|a| units.length_to_m(a)),
-        yaw_rad: 0.0,
-    };
+    let dimorphos = EllipseOutline::body(
+        "Dimorphos",
+        [0.0; 3],
+        axes.map(|a| units.length_to_m(a)),
+        0.0,
+    );
+    // 3σ ellipsoid of each design's first touchdowns (sample mean and
+    // covariance; its projections are the marginals' 3σ ellipses).
+    let mut outlines = vec![dimorphos];
+    for (points, (index, _, _, _)) in series.iter().zip(&smooth) {
+        if let Some((mean, covariance)) = mean_and_covariance(&points.points_m) {
+            outlines.push(EllipseOutline::confidence(
+                format!("{} 3σ", designs[*index].kind),
+                mean,
+                covariance,
+                3.0,
+                *index,
+            ));
+        }
+    }
     report.figure("landing_sites.png", |path| {
         scatter_projections_series(
             &Figure::new(
@@ -1026,7 +1260,7 @@ fn validation_figures(
             .with_size(1800, 640),
             &series,
             &[],
-            &[dimorphos],
+            &outlines,
         )
     })?;
     type Pick = fn(&Touchdown) -> f64;

@@ -22,18 +22,18 @@ pub fn body_outlines(
         |p: [f64; 3]| units.position_to_m([p[0] - origin[0], p[1] - origin[1], p[2] - origin[2]]);
     let axes = |a: [f64; 3]| a.map(|v| units.length_to_m(v));
     vec![
-        EllipseOutline {
-            label: "Didymos".into(),
-            centre_m: centre(dynamics.primary_position()),
-            semi_axes_m: axes(propagator.didymos_surface().semi_axes()),
-            yaw_rad: dynamics.primary_spin().phase_rad(t),
-        },
-        EllipseOutline {
-            label: "Dimorphos".into(),
-            centre_m: centre(dynamics.secondary_position()),
-            semi_axes_m: axes(propagator.dimorphos().surface().semi_axes()),
-            yaw_rad: 0.0,
-        },
+        EllipseOutline::body(
+            "Didymos",
+            centre(dynamics.primary_position()),
+            axes(propagator.didymos_surface().semi_axes()),
+            dynamics.primary_spin().phase_rad(t),
+        ),
+        EllipseOutline::body(
+            "Dimorphos",
+            centre(dynamics.secondary_position()),
+            axes(propagator.dimorphos().surface().semi_axes()),
+            0.0,
+        ),
     ]
 }
 

@@ -654,6 +654,7 @@ fn plot_maps(
                 contour: suffix.is_empty().then_some(threshold),
                 curves,
                 markers,
+                points: Vec::new(),
             };
             report.figure(&name, |path| {
                 heat_map(
@@ -741,12 +742,7 @@ fn plot_check_positions(
     if checks.is_empty() {
         return Ok(());
     }
-    let outline = EllipseOutline {
-        label: "Dimorphos".into(),
-        centre_m: [0.0; 3],
-        semi_axes_m: map.dimorphos_semi_axes_m(),
-        yaw_rad: 0.0,
-    };
+    let outline = EllipseOutline::body("Dimorphos", [0.0; 3], map.dimorphos_semi_axes_m(), 0.0);
     for surface in &map.config().surfaces {
         let series: Vec<PointSeries> = checks
             .iter()

@@ -499,6 +499,7 @@ fn plot(report: &mut Report, run: &MapRun, analysis: &MinVelocity) -> Result<(),
             contour: None,
             curves: Vec::new(),
             markers,
+            points: Vec::new(),
         };
         let name = format!("min_speed_{}_{version}.png", run.name());
         report.figure(&name, |path| {

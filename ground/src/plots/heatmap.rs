@@ -55,6 +55,19 @@ pub struct MapMarker {
     pub label: String,
 }
 
+/// A cloud of unlabelled points drawn over the map (small dots in a series
+/// colour), with a legend entry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapPoints {
+    /// Legend entry.
+    pub label: String,
+    /// Positions in axis units; those outside the grid's extent are not
+    /// drawn.
+    pub points: Vec<(f64, f64)>,
+    /// Index into the series palette.
+    pub colour_index: usize,
+}
+
 /// What is drawn over the cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeatMapOptions {
@@ -68,6 +81,8 @@ pub struct HeatMapOptions {
     pub curves: Vec<Curve>,
     /// Labelled points.
     pub markers: Vec<MapMarker>,
+    /// Point clouds.
+    pub points: Vec<MapPoints>,
 }
 
 /// Width of the colour-bar panel in pixels.
@@ -289,6 +304,21 @@ pub fn heat_map(
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
         }
+        for cloud in &options.points {
+            canvas::check_finite(cloud.points.iter().flat_map(|p| [&p.0, &p.1]), "points")?;
+            let colour = series_colour(cloud.colour_index);
+            let (x_range, y_range) = (chart.x_range(), chart.y_range());
+            chart
+                .draw_series(
+                    cloud
+                        .points
+                        .iter()
+                        .filter(|p| x_range.contains(&p.0) && y_range.contains(&p.1))
+                        .map(|&p| Circle::new(p, 2, colour.mix(0.6).filled())),
+                )?
+                .label(&cloud.label)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
+        }
         for marker in &options.markers {
             chart.draw_series(std::iter::once(Circle::new(
                 (marker.x, marker.y),
@@ -330,7 +360,7 @@ pub fn heat_map(
                 style(&BLACK),
             ))?;
         }
-        if options.contour.is_some() || !options.curves.is_empty() {
+        if options.contour.is_some() || !options.curves.is_empty() || !options.points.is_empty() {
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::UpperLeft)

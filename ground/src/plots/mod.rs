@@ -44,7 +44,8 @@ mod tests;
 use std::path::{Path, PathBuf};
 
 pub use heatmap::{
-    ColourScale, ErrorBarSeries, HeatMap, HeatMapOptions, MapMarker, error_bar_plot, heat_map,
+    ColourScale, ErrorBarSeries, HeatMap, HeatMapOptions, MapMarker, MapPoints, error_bar_plot,
+    heat_map,
 };
 pub use histogram::{Curve, Histogram, histogram_with_curve};
 pub use line::{LineOptions, VerticalMarker, line_plot};

@@ -8,46 +8,78 @@ use super::canvas::{
 };
 use super::{Figure, PlotError};
 
-/// An ellipsoidal body to outline in every panel: centre, semi-axes and a
-/// rotation about +z of the body's axes relative to the plot frame (a
-/// body rotating about z, such as Didymos in the synodic frame).
+/// An ellipsoid to outline in every panel: a body (centre, semi-axes and a
+/// rotation about +z of the body's axes relative to the plot frame, such
+/// as Didymos in the synodic frame) or a confidence ellipsoid of a point
+/// cloud (centre and n² × covariance).
 ///
-/// Each panel draws the body's silhouette, the exact orthogonal projection
-/// of the ellipsoid on that plane: with `S = R_z(yaw) diag(a², b², c²)
-/// R_z(yaw)ᵀ`, the outline in the (i, j) plane is the ellipse whose shape
-/// matrix is the (i, j) sub-block of `S`.
+/// Each panel draws the ellipsoid's silhouette, the exact orthogonal
+/// projection on that plane: with the shape matrix `S` (for a body
+/// `R_z(yaw) diag(a², b², c²) R_z(yaw)ᵀ`), the outline in the (i, j)
+/// plane is the ellipse whose shape matrix is the (i, j) sub-block of `S`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EllipseOutline {
     /// Legend entry (e.g. `"Dimorphos"`).
     pub label: String,
     /// Centre in the plot frame, m.
     pub centre_m: [f64; 3],
-    /// Semi-axes along the body's own x, y, z axes, m.
-    pub semi_axes_m: [f64; 3],
-    /// Rotation of the body's axes about +z relative to the plot frame, rad.
-    pub yaw_rad: f64,
+    /// Shape matrix `S` (the ellipsoid is (x − c)ᵀ S⁻¹ (x − c) ≤ 1), m².
+    pub shape_m2: [[f64; 3]; 3],
+    /// Index into the series palette of the outline's colour; `None` draws
+    /// it in the body colour (black).
+    pub colour_index: Option<usize>,
 }
 
 /// Number of vertices of a drawn outline.
 const OUTLINE_VERTICES: usize = 181;
 
 impl EllipseOutline {
-    /// Shape matrix `R_z(yaw) diag(a², b², c²) R_z(yaw)ᵀ`, m².
-    fn shape_matrix_m2(&self) -> [[f64; 3]; 3] {
-        let [a, b, c] = self.semi_axes_m;
-        let (sin, cos) = self.yaw_rad.sin_cos();
+    /// A body with semi-axes `semi_axes_m` along its own x, y, z axes,
+    /// rotated by `yaw_rad` about +z relative to the plot frame.
+    pub fn body(
+        label: impl Into<String>,
+        centre_m: [f64; 3],
+        semi_axes_m: [f64; 3],
+        yaw_rad: f64,
+    ) -> Self {
+        let [a, b, c] = semi_axes_m;
+        let (sin, cos) = yaw_rad.sin_cos();
         let (a2, b2) = (a * a, b * b);
         let xy = (a2 - b2) * cos * sin;
-        [
-            [a2 * cos * cos + b2 * sin * sin, xy, 0.0],
-            [xy, a2 * sin * sin + b2 * cos * cos, 0.0],
-            [0.0, 0.0, c * c],
-        ]
+        EllipseOutline {
+            label: label.into(),
+            centre_m,
+            shape_m2: [
+                [a2 * cos * cos + b2 * sin * sin, xy, 0.0],
+                [xy, a2 * sin * sin + b2 * cos * cos, 0.0],
+                [0.0, 0.0, c * c],
+            ],
+            colour_index: None,
+        }
+    }
+
+    /// The `sigmas`-σ ellipsoid of a Gaussian with mean `mean_m` and
+    /// covariance `covariance_m2`, drawn in series colour `colour_index`:
+    /// its projection on a plane is the `sigmas`-σ ellipse of the
+    /// marginal, since the marginal's covariance is the sub-block.
+    pub fn confidence(
+        label: impl Into<String>,
+        mean_m: [f64; 3],
+        covariance_m2: [[f64; 3]; 3],
+        sigmas: f64,
+        colour_index: usize,
+    ) -> Self {
+        EllipseOutline {
+            label: label.into(),
+            centre_m: mean_m,
+            shape_m2: covariance_m2.map(|row| row.map(|v| v * sigmas * sigmas)),
+            colour_index: Some(colour_index),
+        }
     }
 
     /// Outline in the plane of axes `(i, j)` (0 = x, 1 = y, 2 = z), m.
     pub(super) fn outline_m(&self, i: usize, j: usize) -> Vec<(f64, f64)> {
-        let s = self.shape_matrix_m2();
+        let s = self.shape_m2;
         let entry =
             |r: usize, c: usize| s.get(r).and_then(|row| row.get(c)).copied().unwrap_or(0.0);
         let centre = |k: usize| self.centre_m.get(k).copied().unwrap_or(0.0);
@@ -170,13 +202,10 @@ fn validate(
     canvas::check_finite(tracks_m.iter().flatten().flatten(), "tracks")?;
     for body in bodies {
         canvas::check_finite(
-            body.centre_m
-                .iter()
-                .chain(&body.semi_axes_m)
-                .chain(std::iter::once(&body.yaw_rad)),
+            body.centre_m.iter().chain(body.shape_m2.iter().flatten()),
             &format!("body '{}'", body.label),
         )?;
-        if body.semi_axes_m.iter().any(|&s| s <= 0.0) {
+        if (0..3).any(|k| body.shape_m2[k][k] <= 0.0) {
             return Err(PlotError::InvalidData(format!(
                 "body '{}' has a non-positive semi-axis",
                 body.label
@@ -289,7 +318,11 @@ fn draw_panel(
         }
     }
     for (index, body) in bodies.iter().enumerate() {
-        let colour = if index == 0 { BLACK } else { series_colour(3) };
+        let colour = match body.colour_index {
+            Some(k) => series_colour(k),
+            None if index == 0 => BLACK,
+            None => series_colour(3),
+        };
         let series = chart.draw_series(LineSeries::new(
             body.outline_m(i, j),
             colour.stroke_width(2),

@@ -78,18 +78,8 @@ fn histogram_png_has_requested_size_and_drawn_title() {
 fn scatter_projections_png_has_requested_size() {
     let path = output_path("projections");
     let bodies = [
-        EllipseOutline {
-            label: "Dimorphos".into(),
-            centre_m: [1133.4, 0.0, 0.0],
-            semi_axes_m: [88.5, 87.0, 58.0],
-            yaw_rad: 0.0,
-        },
-        EllipseOutline {
-            label: "Didymos".into(),
-            centre_m: [-10.6, 0.0, 0.0],
-            semi_axes_m: [425.5, 424.5, 310.0],
-            yaw_rad: 0.3,
-        },
+        EllipseOutline::body("Dimorphos", [1133.4, 0.0, 0.0], [88.5, 87.0, 58.0], 0.0),
+        EllipseOutline::body("Didymos", [-10.6, 0.0, 0.0], [425.5, 424.5, 310.0], 0.3),
     ];
     let points: Vec<[f64; 3]> = (0..50)
         .map(|k| {
@@ -161,12 +151,7 @@ fn zero_size_is_rejected() {
 #[test]
 fn rotated_outline_is_the_exact_projection() {
     let (a, b, c, yaw) = (3.0_f64, 2.0_f64, 1.0_f64, 0.4_f64);
-    let body = EllipseOutline {
-        label: "body".into(),
-        centre_m: [1.0, -2.0, 0.5],
-        semi_axes_m: [a, b, c],
-        yaw_rad: yaw,
-    };
+    let body = EllipseOutline::body("body", [1.0, -2.0, 0.5], [a, b, c], yaw);
     // x–y: every outline vertex lies on the rotated ellipse (to 1e-12).
     for (x, y) in body.outline_m(0, 1) {
         let (dx, dy) = (x - 1.0, y + 2.0);
@@ -211,5 +196,26 @@ fn tick_labels_are_short() {
     ];
     for (value, expected) in cases {
         assert_eq!(canvas::format_tick(&value), expected, "{value}");
+    }
+}
+
+#[test]
+fn confidence_outline_is_the_marginal_ellipse() {
+    let covariance = [[4.0, 1.5, 0.5], [1.5, 9.0, -2.0], [0.5, -2.0, 1.0]];
+    let mean = [10.0, -5.0, 2.0];
+    let outline = EllipseOutline::confidence("3σ", mean, covariance, 3.0, 1);
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        // Every vertex satisfies dᵀ (9 C_ij)⁻¹ d = 1 for the 2 × 2 block.
+        let (p, q, r) = (
+            9.0 * covariance[i][i],
+            9.0 * covariance[j][j],
+            9.0 * covariance[i][j],
+        );
+        let det = p * q - r * r;
+        for (x, y) in outline.outline_m(i, j) {
+            let (dx, dy) = (x - mean[i], y - mean[j]);
+            let form = (q * dx * dx - 2.0 * r * dx * dy + p * dy * dy) / det;
+            assert!((form - 1.0).abs() < 1e-12, "({i},{j}): {form}");
+        }
     }
 }

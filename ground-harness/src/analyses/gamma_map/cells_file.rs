@@ -82,7 +82,7 @@ pub fn format_cell(cell: &CellResult) -> String {
 }
 
 /// Parses one record of `cells.csv`.
-fn parse_cell(record: &csv::StringRecord) -> Result<CellResult, String> {
+pub(super) fn parse_cell(record: &csv::StringRecord) -> Result<CellResult, String> {
     if record.len() != column_count() {
         return Err(format!(
             "expected {} comma-separated fields, found {}",
@@ -186,6 +186,21 @@ fn file_error(path: &Path, line: usize, message: String) -> GammaMapError {
     }
 }
 
+/// The complete records of a cells file (line numbers from 1) and the
+/// length of its valid part.
+fn read_complete_records(
+    path: &Path,
+) -> Result<(Vec<(usize, csv::StringRecord)>, u64), GammaMapError> {
+    let bytes = std::fs::read(path).map_err(io_error(path))?;
+    complete_records(&bytes, &cells_header())
+        .map_err(|(line, message)| file_error(path, line, message))
+}
+
+/// The complete records of a cells file (line numbers from 1).
+pub(super) fn read_records(path: &Path) -> Result<Vec<(usize, csv::StringRecord)>, GammaMapError> {
+    Ok(read_complete_records(path)?.0)
+}
+
 impl GammaMap {
     /// The contents of `spec.json`: the format, the configuration, the
     /// inputs and the resolved scenario (everything that decides a cell).
@@ -247,9 +262,7 @@ impl GammaMap {
         &self,
         path: &Path,
     ) -> Result<(BTreeMap<CellKey, CellResult>, u64), GammaMapError> {
-        let bytes = std::fs::read(path).map_err(io_error(path))?;
-        let (records, valid) = complete_records(&bytes, &cells_header())
-            .map_err(|(line, message)| file_error(path, line, message))?;
+        let (records, valid) = read_complete_records(path)?;
         let mut cells = BTreeMap::new();
         for (line, record) in records {
             let cell = parse_cell(&record).map_err(|m| file_error(path, line, m))?;
