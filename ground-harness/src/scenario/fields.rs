@@ -124,7 +124,7 @@ const NOMINAL_TILT: [FieldSpec; 2] = beta_fields!("nominal", "nominal rocks'");
 const FLAT_TILT: [FieldSpec; 2] = beta_fields!("flat", "flat rocks'");
 
 /// Every field other than the gravity and rock-tilt groups, in file order.
-const FIELDS: [FieldSpec; 23] = [
+const FIELDS: [FieldSpec; 25] = [
     FieldSpec {
         path: "description",
         label: "description",
@@ -285,6 +285,20 @@ const FIELDS: [FieldSpec; 23] = [
         unit: "m",
         range: Some(ValidRange::open_closed(0.0, 1e7, "m")),
         doc: "Distance of the deployment point from the barycentre (m).",
+    },
+    FieldSpec {
+        path: "navigation.position_3sigma_m",
+        label: "navigation position error (3σ per axis)",
+        unit: "m",
+        range: Some(ValidRange::closed(0.0, 1000.0, "m")),
+        doc: "Navigation knowledge error of the position per synodic axis at the decision points, 3σ (m).",
+    },
+    FieldSpec {
+        path: "navigation.velocity_3sigma_mm_s",
+        label: "navigation velocity error (3σ per axis)",
+        unit: "mm/s",
+        range: Some(ValidRange::closed(0.0, 100.0, "mm/s")),
+        doc: "Navigation knowledge error of the velocity per synodic axis at the decision points, 3σ (mm/s).",
     },
 ];
 

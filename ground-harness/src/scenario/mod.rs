@@ -41,6 +41,7 @@
 //! [surface.rock_tilt.flat]     # alpha, beta
 //! [integrator]        # rtol, atol
 //! [outcome]           # escape_radius_m, final_time_h, deployment_distance_m
+//! [navigation]        # position_3sigma_m, velocity_3sigma_mm_s (optional)
 //! ```
 //!
 //! Measured quantities ([`Measured`]) are written as the plain value or as
@@ -117,8 +118,8 @@ pub use error::{FieldError, ScenarioError};
 pub use measured::Measured;
 pub use parameters::{
     BetaParameters, Bodies, CoefficientSource, DEFAULT_HARMONIC_DEGREE, GravityKind, GravitySpec,
-    IntegratorParameters, OutcomeParameters, PrimaryParameters, RockModel, RockTilts,
-    SecondaryParameters, SurfaceParameters, SystemParameters,
+    IntegratorParameters, NavigationParameters, OutcomeParameters, PrimaryParameters, RockModel,
+    RockTilts, SecondaryParameters, SurfaceParameters, SystemParameters,
 };
 pub use system::SystemModel;
 
@@ -222,6 +223,9 @@ pub struct Scenario {
     pub integrator: IntegratorParameters,
     /// Escape radius, propagation span, deployment distance.
     pub outcome: OutcomeParameters,
+    /// Navigation knowledge errors at the decision points.
+    #[serde(default)]
+    pub navigation: NavigationParameters,
 }
 
 /// A scenario document to be read: embedded, a file, or given text.

@@ -266,3 +266,34 @@ pub struct OutcomeParameters {
     #[serde(default = "default_deployment_distance_m")]
     pub deployment_distance_m: f64,
 }
+
+fn default_navigation_position_3sigma_m() -> f64 {
+    10.0
+}
+
+fn default_navigation_velocity_3sigma_mm_s() -> f64 {
+    1.0
+}
+
+/// Navigation knowledge errors at the decision points (`[navigation]`):
+/// the navigated estimate is the truth plus a Gaussian error, truncated at
+/// 3σ, per synodic axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NavigationParameters {
+    /// Position knowledge error per axis, 3σ (m). Default 10.
+    #[serde(default = "default_navigation_position_3sigma_m")]
+    pub position_3sigma_m: f64,
+    /// Velocity knowledge error per axis, 3σ (mm/s). Default 1.
+    #[serde(default = "default_navigation_velocity_3sigma_mm_s")]
+    pub velocity_3sigma_mm_s: f64,
+}
+
+impl Default for NavigationParameters {
+    fn default() -> Self {
+        NavigationParameters {
+            position_3sigma_m: default_navigation_position_3sigma_m(),
+            velocity_3sigma_mm_s: default_navigation_velocity_3sigma_mm_s(),
+        }
+    }
+}

@@ -351,6 +351,21 @@ impl fmt::Display for Scenario {
                 format_number(outcome.final_time_h)
             ),
         };
-        s.field("outcome.final_time_h", final_time)
+        s.field("outcome.final_time_h", final_time)?;
+        writeln!(s.f, "\nnavigation (knowledge error at the decision points)")?;
+        s.field(
+            "navigation.position_3sigma_m",
+            format!(
+                "{} m (3σ per axis)",
+                format_number(self.navigation.position_3sigma_m)
+            ),
+        )?;
+        s.field(
+            "navigation.velocity_3sigma_mm_s",
+            format!(
+                "{} mm/s (3σ per axis)",
+                format_number(self.navigation.velocity_3sigma_mm_s)
+            ),
+        )
     }
 }

@@ -365,5 +365,13 @@ pub(super) fn field_errors(scenario: &Scenario) -> Vec<FieldError> {
             ),
         );
     }
+    check.number(
+        "navigation.position_3sigma_m",
+        scenario.navigation.position_3sigma_m,
+    );
+    check.number(
+        "navigation.velocity_3sigma_mm_s",
+        scenario.navigation.velocity_3sigma_mm_s,
+    );
     check.errors
 }
