@@ -20,5 +20,6 @@ pub mod rocks;
 pub mod scenario;
 pub mod uncertainty;
 pub mod units;
+pub mod uplink;
 pub mod valid_range;
 pub mod vector;

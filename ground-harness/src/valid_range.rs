@@ -188,6 +188,10 @@ pub mod inputs {
     pub const IMPACT_ANGLE_SIGMA_DEG: ValidRange = ValidRange::closed(0.0, 180.0, "deg");
     /// `--samples`: the largest sample count of one campaign.
     pub const MAX_SAMPLES: u64 = 100_000_000;
+    /// A fraction or probability.
+    pub const FRACTION: ValidRange = ValidRange::closed(0.0, 1.0, "");
+    /// A safety factor.
+    pub const FACTOR: ValidRange = ValidRange::closed(1.0, 100.0, "");
     /// `--azimuth-sigma-deg`.
     pub const AZIMUTH_SIGMA_DEG: ValidRange = ValidRange::closed(0.0, 360.0, "deg");
     /// A `--state` position component, from the barycentre: within 1000 km.

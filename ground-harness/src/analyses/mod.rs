@@ -17,6 +17,7 @@
 //!   the incoming direction.
 
 pub mod design;
+pub mod flight_tables;
 pub mod gamma_map;
 pub mod min_velocity;
 pub mod nci_accuracy;

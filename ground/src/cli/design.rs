@@ -299,7 +299,7 @@ fn speed_limit(
     }
 }
 
-fn design_error(error: DesignError) -> CliError {
+pub(super) fn design_error(error: DesignError) -> CliError {
     match error {
         DesignError::Parameter {
             name,
@@ -504,19 +504,23 @@ fn refuse_overwriting(
 
 /// A design file read back: its kind, decision vector, target and
 /// deployment distance, and the scenario it was made in.
-struct DesignFile {
-    path: PathBuf,
-    kind: String,
-    decision: DecisionVector,
+pub(super) struct DesignFile {
+    pub(super) path: PathBuf,
+    pub(super) kind: String,
+    pub(super) decision: DecisionVector,
     latitude_deg: f64,
     longitude_deg: f64,
     deployment_distance_m: f64,
     window_h: f64,
     scenario: serde_json::Value,
     predicted: Option<ground_harness::analyses::design::robust::LandingStatistics>,
+    /// The whole document.
+    pub(super) document: serde_json::Value,
+    /// Its bytes.
+    pub(super) bytes: Vec<u8>,
 }
 
-fn read_design(path: &std::path::Path) -> Result<DesignFile, CliError> {
+pub(super) fn read_design(path: &std::path::Path) -> Result<DesignFile, CliError> {
     let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
         path: path.to_path_buf(),
         source,
@@ -551,11 +555,13 @@ fn read_design(path: &std::path::Path) -> Result<DesignFile, CliError> {
         window_h: number("/window_h").unwrap_or(12.0),
         scenario: value["scenario"].clone(),
         predicted: serde_json::from_value(value["predicted"]["statistics"].clone()).ok(),
+        document: value.clone(),
+        bytes: text.as_bytes().to_vec(),
     })
 }
 
 /// The problem of a design file, checked against the scenario in use.
-fn problem_of(
+pub(super) fn problem_of(
     design: &DesignFile,
     scenario: &ground_harness::scenario::Scenario,
 ) -> Result<DesignProblem, CliError> {

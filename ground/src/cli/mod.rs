@@ -16,6 +16,7 @@ mod nci;
 mod propagate;
 mod rocks;
 mod scenario;
+mod tables;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -68,6 +69,10 @@ pub enum Command {
     /// from the target (design.json).
     #[command(subcommand)]
     Design(design::DesignCommand),
+    /// Flight tables: build the surrogates, limits and settle boundaries
+    /// of a design with their provenance; show any table image.
+    #[command(subcommand)]
+    Tables(tables::TablesCommand),
 }
 
 /// Parse the command line and run; errors go to stderr with exit code 1,
@@ -110,6 +115,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::GammaMap(args) => gamma_map::run(args),
         Command::MinVelocity(args) => min_velocity::run(args),
         Command::Design(command) => design::run(command),
+        Command::Tables(command) => tables::run(command),
     }
 }
 

@@ -65,6 +65,22 @@ pub struct ValidationSample {
     pub settled_position_m: Option<[f64; 3]>,
 }
 
+/// A sample's draws and the true state at the braking time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleTruth {
+    /// Deployment position error (synodic, m).
+    pub offset_m: [f64; 3],
+    /// Deployment Δv errors (magnitude %, two tilts deg).
+    pub deployment_error: [f64; 3],
+    /// Braking Δv errors.
+    pub braking_error: [f64; 3],
+    /// Restitution.
+    pub restitution: f64,
+    /// The synodic state at t_Δv before the braking Δv (dimensionless),
+    /// when the lander was still in flight then.
+    pub braking_state: Option<[f64; 6]>,
+}
+
 /// A fraction with its binomial 1σ.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Fraction {
@@ -199,6 +215,19 @@ impl<'a> Validation<'a> {
         surface: SurfaceModel,
         index: u64,
     ) -> Result<ValidationSample, DesignError> {
+        self.sample_with_truth(decision, config, surface, index)
+            .map(|(sample, _)| sample)
+    }
+
+    /// Sample `index` of `decision` on `surface`, with its draws and the
+    /// true state at the braking time.
+    pub fn sample_with_truth(
+        &self,
+        decision: &DecisionVector,
+        config: &ValidationConfig,
+        surface: SurfaceModel,
+        index: u64,
+    ) -> Result<(ValidationSample, SampleTruth), DesignError> {
         let problem = self.problem;
         let units = *problem.units();
         let mut rng =
@@ -252,6 +281,8 @@ impl<'a> Validation<'a> {
             impacts: ImpactMode::Stop,
             ..Request::from_state(0.0, start, braking_time)
         }))?;
+        let braking_state =
+            (first.outcome.kind() == OutcomeKind::InFlight).then_some(first.end_state);
         let (trajectory, before_braking) = match first.outcome.kind() {
             OutcomeKind::InFlight => {
                 let mut state = first.end_state;
@@ -300,13 +331,22 @@ impl<'a> Validation<'a> {
             }
             _ => None,
         };
-        Ok(ValidationSample {
-            index,
-            first_touchdown,
-            before_braking,
-            outcome: trajectory.outcome.kind(),
-            settled_position_m,
-        })
+        Ok((
+            ValidationSample {
+                index,
+                first_touchdown,
+                before_braking,
+                outcome: trajectory.outcome.kind(),
+                settled_position_m,
+            },
+            SampleTruth {
+                offset_m,
+                deployment_error,
+                braking_error,
+                restitution,
+                braking_state,
+            },
+        ))
     }
 
     /// All samples of `decision` on `surface`, in index order (parallel on

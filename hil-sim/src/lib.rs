@@ -1,0 +1,11 @@
+//! In-the-loop simulators of the flight core.
+//!
+//! - [`sil`]: software in the loop — `fsw-core` linked natively with its
+//!   f32 tables, uploaded through the link frames, deciding on the
+//!   navigated states of a Monte Carlo campaign whose truth is the ground
+//!   dynamics; the confusion matrix of its decisions against the truth.
+//! - [`campaign`]: the campaign runner (parallel, seeded, resumable) and
+//!   its files.
+
+pub mod campaign;
+pub mod sil;

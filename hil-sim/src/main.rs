@@ -1,0 +1,245 @@
+//! `hil-sim`: the in-the-loop simulators of the flight core.
+//!
+//! `hil-sim sil --tables DIR --design FILE` runs the SIL campaign on the
+//! tables of `ground tables build` (uploaded through the link frames) and
+//! writes `samples.jsonl` / `samples.csv`, `confusion.csv`,
+//! `summary.json`, `summary.md` and the margin figures; `--check` makes
+//! the exit status the CI verdict.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand};
+use ground_harness::analyses::gamma_map::surface_from_name;
+use ground_harness::uplink::LinkFaults;
+use hil_sim::campaign::{self, Spec};
+use hil_sim::sil::{Campaign, SilConfig, TableSet, design_of, fault_cases, summarise};
+use sha2::{Digest, Sha256};
+
+/// In-the-loop simulators of the flight core.
+#[derive(Debug, Parser)]
+#[command(name = "hil-sim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Software in the loop: the flight core linked natively decides on
+    /// every sample of a Monte Carlo campaign; the confusion matrix
+    /// against the truth, the surrogate errors, the NO-GO reasons and the
+    /// fault cases.
+    Sil(SilArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct SilArgs {
+    /// The tables' directory (`ground tables build`, with manifest.json).
+    #[arg(long)]
+    tables: PathBuf,
+    /// The design file the tables were built from.
+    #[arg(long)]
+    design: PathBuf,
+    /// Scenario (embedded name or TOML file; the design's).
+    #[arg(long, value_name = "NAME|FILE")]
+    scenario: Option<String>,
+    /// Samples per surface model.
+    #[arg(long, default_value_t = 1000)]
+    samples: u64,
+    /// Run seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Truth surface models, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "smooth,nominal-rocks,flat-rocks"
+    )]
+    surfaces: Vec<String>,
+    /// Samples whose navigated states the fault cases reuse.
+    #[arg(long, default_value_t = 50)]
+    fault_samples: usize,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Keep the finished samples of an interrupted campaign in --out.
+    #[arg(long)]
+    resume: bool,
+    /// Exit with status 1 unless: no GO under the fault cases, the false-GO
+    /// rate's 95 % upper bound within --max-false-go-rate for every
+    /// decision point and surface model, every surrogate error within its
+    /// table bound.
+    #[arg(long)]
+    check: bool,
+    /// The false-GO limit of --check (default 1 − the limits tables'
+    /// required settle probability: a GO promises at least that).
+    #[arg(long)]
+    max_false_go_rate: Option<f64>,
+    /// Output directory (default out/sil).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Sil(args) => match sil(args) {
+            Ok(true) => ExitCode::SUCCESS,
+            Ok(false) => ExitCode::FAILURE,
+            Err(message) => {
+                eprintln!("error: {message}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+fn sil(args: SilArgs) -> Result<bool, String> {
+    let started = Instant::now();
+    if !(1..=10_000_000).contains(&args.samples) {
+        return Err(format!(
+            "--samples {}: expected 1 to 10000000",
+            args.samples
+        ));
+    }
+    let surfaces = args
+        .surfaces
+        .iter()
+        .map(|name| {
+            surface_from_name(name).ok_or_else(|| {
+                format!("--surfaces {name}: expected smooth, nominal-rocks or flat-rocks")
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(rate) = args.max_false_go_rate
+        && !(0.0..=1.0).contains(&rate)
+    {
+        return Err(format!("--max-false-go-rate {rate}: expected 0 to 1"));
+    }
+    let threads = args.threads.unwrap_or(0);
+    if args.threads == Some(0) {
+        return Err("--threads 0: expected at least 1".into());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("--threads: {e}"))?;
+    let scenario = ground_harness::scenario::Scenario::load(args.scenario.as_deref())
+        .and_then(|s| s.validate().map(|()| s))
+        .map_err(|e| format!("--scenario: {e}"))?;
+    let tables = TableSet::read(&args.tables).map_err(|e| format!("--tables: {e}"))?;
+    let (problem, decision, design_bytes) =
+        design_of(&args.design, &scenario).map_err(|e| format!("--design: {e}"))?;
+    let design_sha = hex(&Sha256::digest(&design_bytes));
+    if tables.design_sha256() != Some(design_sha.as_str()) {
+        return Err(format!(
+            "--design {}: not the design the tables were built from (its SHA-256 {} differs from the tables' provenance)",
+            args.design.display(),
+            &design_sha[..16]
+        ));
+    }
+    let build = tables.build_config().map_err(|e| e.to_string())?;
+    // The tables reach the flight core through the link frames.
+    let store = tables
+        .upload(LinkFaults::default(), args.seed)
+        .map_err(|e| format!("uploading the tables: {e}"))?;
+    let config = SilConfig {
+        samples: args.samples,
+        seed: args.seed,
+        surfaces,
+    };
+    let campaign = Campaign::new(&store, &problem, &scenario, decision, build, config.clone())
+        .map_err(|e| e.to_string())?;
+    let spec = Spec {
+        config: config.clone(),
+        tables: tables
+            .images
+            .iter()
+            .map(|(_, image)| hex(&Sha256::digest(image)))
+            .collect(),
+        design: design_sha,
+    };
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/sil"));
+    let quiet = args.quiet;
+    let step = (args.samples * config.surfaces.len() as u64 / 20).max(1);
+    let records = pool
+        .install(|| {
+            campaign::run(&campaign, &spec, &out, args.resume, &|done, total| {
+                if !quiet && (done % step == 0 || done == total) {
+                    eprintln!("sil: {done} / {total} samples");
+                }
+            })
+        })
+        .map_err(|e| e.to_string())?;
+    let summary = summarise(&records, &store);
+    let navigated: Vec<(Vec<f32>, Option<Vec<f32>>)> = records
+        .iter()
+        .take(args.fault_samples)
+        .map(|r| {
+            (
+                r.deployment.navigated.clone(),
+                r.braking.as_ref().map(|b| b.navigated.clone()),
+            )
+        })
+        .collect();
+    let faults = fault_cases(&tables, &store, &navigated).map_err(|e| e.to_string())?;
+    let required = [
+        tables::DecisionPoint::Deployment,
+        tables::DecisionPoint::Braking,
+    ]
+    .iter()
+    .filter_map(|p| store.active_limits(*p))
+    .map(|l| f64::from(l.table.min_settle_probability))
+    .fold(0.0, f64::max);
+    let max_false_go_rate = args.max_false_go_rate.unwrap_or(1.0 - required);
+    let check = args
+        .check
+        .then(|| campaign::check(&summary, &faults, max_false_go_rate));
+    let header = format!(
+        "Tables {} (uploaded through the link frames), design {}, {} samples × {} surface models, seed {}; navigation 3σ {} m, {} mm/s; {:.1} s.",
+        args.tables.display(),
+        args.design.display(),
+        args.samples,
+        config.surfaces.len(),
+        args.seed,
+        scenario.navigation.position_3sigma_m,
+        scenario.navigation.velocity_3sigma_mm_s,
+        started.elapsed().as_secs_f64()
+    );
+    let text = |e: hil_sim::sil::SilError| e.to_string();
+    campaign::write(&out, "samples.csv", &campaign::samples_csv(&records)).map_err(text)?;
+    campaign::write(&out, "confusion.csv", &campaign::confusion_csv(&summary)).map_err(text)?;
+    let json = serde_json::json!({
+        "config": config,
+        "summary": summary,
+        "faults": faults,
+        "check": check,
+        "max_false_go_rate": max_false_go_rate,
+    });
+    campaign::write(
+        &out,
+        "summary.json",
+        &(serde_json::to_string_pretty(&json).unwrap_or_default() + "\n"),
+    )
+    .map_err(text)?;
+    for (braking, name) in [
+        (false, "margins_deployment.svg"),
+        (true, "margins_braking.svg"),
+    ] {
+        campaign::margin_figure(&out.join(name), &records, braking).map_err(text)?;
+    }
+    let md = campaign::summary_markdown(&summary, &faults, &header, check.as_ref());
+    campaign::write(&out, "summary.md", &md).map_err(text)?;
+    print!("{md}");
+    println!("files in {}", out.display());
+    Ok(check.is_none_or(|c| c.failures.is_empty()))
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
