@@ -572,13 +572,35 @@ impl<'l, L: FrameLink> Session<'l, L> {
     }
 
     /// Upload `image` into its slot and activate it. On failure the upload
-    /// is aborted (the active table stays what it was).
+    /// is aborted (the active table stays what it was). The image is
+    /// checked on the ground first (header and CRC).
     pub fn upload(&mut self, image: &[u8]) -> Result<TableKey, UplinkError> {
         let key = key_of(image)?;
         let meta = tables::decode_header(image)
             .map_err(UplinkError::Image)?
             .meta;
-        let result = self.upload_commands(key, &meta, image);
+        self.upload_as(key, &meta, image)
+    }
+
+    /// Upload `image` into `key` without the ground's own check: for fault
+    /// injection (an image corrupted after it was checked), so that the
+    /// flight core's validation is what refuses it.
+    pub fn upload_unchecked(
+        &mut self,
+        key: TableKey,
+        meta: &TableMeta,
+        image: &[u8],
+    ) -> Result<TableKey, UplinkError> {
+        self.upload_as(key, meta, image)
+    }
+
+    fn upload_as(
+        &mut self,
+        key: TableKey,
+        meta: &TableMeta,
+        image: &[u8],
+    ) -> Result<TableKey, UplinkError> {
+        let result = self.upload_commands(key, meta, image);
         if result.is_err() {
             // Best effort: the flight core drops a partial upload.
             let _ = self.request(&Command::Abort);
@@ -716,6 +738,42 @@ impl<'l, L: FrameLink> Session<'l, L> {
                 command: "DECIDE".into(),
                 reply: other.describe(),
             }),
+        }
+    }
+}
+
+/// Serve `store` as a flight core over a byte stream until it closes: each
+/// received frame goes to `fsw_core::link::handle_frame` and its reply is
+/// written back (the native stand-in of the firmware's UART loop, for tests
+/// and the SIL).
+pub fn serve_stream<S: Read + Write>(
+    stream: &mut S,
+    store: &mut TableStore,
+) -> std::io::Result<()> {
+    let mut pending: Vec<u8> = Vec::new();
+    let mut buf = [0u8; 512];
+    loop {
+        let n = match stream.read(&mut buf) {
+            Ok(0) => return Ok(()),
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(()),
+            Err(e) => return Err(e),
+        };
+        pending.extend_from_slice(&buf[..n]);
+        while let Some(end) = pending.iter().position(|&b| b == 0) {
+            let mut frame: Vec<u8> = pending.drain(..=end).collect();
+            if frame.len() <= 1 {
+                continue;
+            }
+            let mut reply = vec![0u8; MAX_FRAME_LEN];
+            if let Ok(len) = fsw_core::link::handle_frame(store, &mut frame, &mut reply) {
+                stream.write_all(&reply[..len])?;
+                stream.flush()?;
+            }
+        }
+        if pending.len() > 4 * MAX_FRAME_LEN {
+            pending.clear();
         }
     }
 }

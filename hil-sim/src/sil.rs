@@ -698,7 +698,17 @@ pub fn fault_cases(
     {
         let mut log = |_: &str| {};
         let mut session = Session::new(&mut link, UplinkSettings::default(), &mut log);
-        if session.upload(&corrupted).is_ok() {
+        let key = fsw_core::store::TableKey {
+            kind: tables::TableKind::Surrogate,
+            table_id: DecisionPoint::Braking.id(),
+        };
+        let meta = tables::TableMeta {
+            table_id: DecisionPoint::Braking.id(),
+            table_version: 0,
+            creation_time_s: 0,
+            provenance_digest: [0; 32],
+        };
+        if session.upload_unchecked(key, &meta, &corrupted).is_ok() {
             return Err(SilError::Inconsistent(
                 "a corrupted image was accepted by the flight core".into(),
             ));

@@ -117,8 +117,8 @@ impl Default for FlightTableConfig {
     fn default() -> Self {
         FlightTableConfig {
             level: 2,
-            bound_samples: 256,
-            bound_factor: 1.5,
+            bound_samples: 512,
+            bound_factor: 2.0,
             box_margin: 0.1,
             box_samples: 1024,
             seed: 1,
@@ -533,7 +533,7 @@ impl<'a> FlightModel<'a> {
         let errors: Vec<Option<[f64; 5]>> = (0..self.config.bound_samples as u64)
             .into_par_iter()
             .map(|index| -> Result<Option<[f64; 5]>, DesignError> {
-                let result = self.bound_sample(point, &surrogate, index);
+                let result = self.sample_error(point, &surrogate, self.config.seed, index);
                 progress();
                 result
             })
@@ -594,15 +594,17 @@ impl<'a> FlightModel<'a> {
         })
     }
 
-    /// One independent sample of `point`: |surrogate − propagation| per
-    /// output, or `None` when the navigated state is outside the box.
-    fn bound_sample(
+    /// Sample `index` of the seed-`seed` error sample of `point`:
+    /// |surrogate − propagation| per output, or `None` when the navigated
+    /// state is outside the box.
+    pub fn sample_error(
         &self,
         point: DecisionPoint,
         surrogate: &ChebyshevSurrogate,
+        seed: u64,
         index: u64,
     ) -> Result<Option<[f64; 5]>, DesignError> {
-        let mut rng = DrawKey::new(self.config.seed, index, 0).rng(BOUND_STREAM);
+        let mut rng = DrawKey::new(seed, index, 0).rng(BOUND_STREAM);
         let u = &self.config.uncertainty;
         let mut z = || truncated_normal(&mut rng);
         let offset_m = [0, 1, 2].map(|_| z() * u.position_3sigma_m / 3.0);
@@ -662,5 +664,93 @@ impl<'a> FlightModel<'a> {
         Ok(Some(std::array::from_fn(|o| {
             (predicted[o] - truth[o]).abs()
         })))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analyses::design::point::{PointDesignConfig, point_design};
+
+    #[test]
+    fn a_built_table_s_bound_holds_on_an_independent_sample() {
+        let scenario = crate::scenario::Scenario::load(None).unwrap();
+        let problem = DesignProblem::new(&scenario, None, 0.0, 90.0, 12.0).unwrap();
+        let design = point_design(
+            &problem,
+            &PointDesignConfig {
+                braking_time_range_h: (0.5, 1.5),
+                max_braking_lead_h: 0.5,
+                ..PointDesignConfig::default()
+            },
+            &|_, _| {},
+        )
+        .unwrap();
+        let config = FlightTableConfig {
+            bound_samples: 128,
+            box_samples: 64,
+            uncertainty: UncertaintyModel {
+                position_3sigma_m: 1.0,
+                magnitude_3sigma_percent: 0.1,
+                pointing_3sigma_deg: 0.05,
+            },
+            navigation: NavigationParameters {
+                position_3sigma_m: 1.0,
+                velocity_3sigma_mm_s: 0.1,
+            },
+            ..FlightTableConfig::default()
+        };
+        let model = FlightModel::new(&problem, design.decision, config).unwrap();
+        for point in [DecisionPoint::Deployment, DecisionPoint::Braking] {
+            let built = model.build(point, &|| {}).unwrap();
+            // The braking box is sized by 64 Sobol' samples: a random
+            // sample may fall just outside it (a NO-GO by design).
+            assert_eq!(built.bound_samples.0 + built.bound_samples.1, 128);
+            assert!(built.bound_samples.1 <= 3, "{:?}", built.bound_samples);
+            // The bound covers the measured error, the f32 evaluation and
+            // the coefficient rounding.
+            for (o, b) in built.budget.iter().enumerate() {
+                assert!(f64::from(b.bound) >= b.interpolation + b.evaluation_rounding);
+                assert_eq!(built.table.outputs[o].error_bound, b.bound);
+                assert!(
+                    b.measured_max > 0.0,
+                    "{point:?} {}: no error measured",
+                    b.name
+                );
+            }
+            // A second sample, drawn with another seed, stays inside.
+            let mut inside = 0;
+            for index in 0..64 {
+                let Some(errors) = model
+                    .sample_error(point, &built.surrogate, 2, index)
+                    .unwrap()
+                else {
+                    continue;
+                };
+                inside += 1;
+                for (o, e) in errors.iter().enumerate() {
+                    assert!(
+                        *e <= f64::from(built.budget[o].bound),
+                        "{point:?} {}: error {e} over the bound {}",
+                        built.budget[o].name,
+                        built.budget[o].bound
+                    );
+                }
+            }
+            assert!(inside >= 58, "{inside} of 64 inside the box");
+            // Restitution does not move a first touchdown: its terms vanish.
+            let d = built.surrogate.inputs.len();
+            let m = built.surrogate.outputs.len();
+            for (index, c) in built
+                .surrogate
+                .multi_indices
+                .chunks_exact(d)
+                .zip(built.surrogate.coefficients.chunks_exact(m))
+            {
+                if index[d - 1] > 0 {
+                    assert!(c.iter().all(|v| v.abs() < 1e-9), "{index:?}: {c:?}");
+                }
+            }
+        }
     }
 }

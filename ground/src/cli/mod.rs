@@ -17,6 +17,7 @@ mod propagate;
 mod rocks;
 mod scenario;
 mod tables;
+mod uplink;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -73,6 +74,11 @@ pub enum Command {
     /// of a design with their provenance; show any table image.
     #[command(subcommand)]
     Tables(tables::TablesCommand),
+    /// The ground side of the uplink: encode table images as link frames,
+    /// send them to the flight core over TCP or a serial device
+    /// (acknowledged, retried), verify the active tables byte for byte.
+    #[command(subcommand)]
+    Uplink(uplink::UplinkCommand),
 }
 
 /// Parse the command line and run; errors go to stderr with exit code 1,
@@ -116,6 +122,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::MinVelocity(args) => min_velocity::run(args),
         Command::Design(command) => design::run(command),
         Command::Tables(command) => tables::run(command),
+        Command::Uplink(command) => uplink::run(command),
     }
 }
 

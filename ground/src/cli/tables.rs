@@ -66,10 +66,10 @@ pub struct BuildArgs {
     #[arg(long, default_value_t = 2)]
     pub level: usize,
     /// Independent propagations that measure each surrogate's error.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 512)]
     pub bound_samples: usize,
     /// Factor on the largest measured error.
-    #[arg(long, default_value_t = 1.5, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub bound_factor: f64,
     /// Relative margin of the navigated boxes over the dispersion and the
     /// 3σ navigation error.
