@@ -219,7 +219,7 @@ pub fn summary_markdown(
         "\n{} samples touched down before the braking time: no braking decision (their combined decision is the deployment's).\n",
         summary.without_braking_decision
     );
-    md += "\n## Surrogate error against truth\n\n|Output at the first touchdown after braking; surrogate evaluated in f32 on board at the navigated state, truth from the full dynamics at the true state.\n\n";
+    md += "\n## Surrogate error against truth\n\nOutputs at the first touchdown (the deployment surrogate's also before braking); the surrogate evaluated in f32 as on board at the navigated state and the sample's errors, the truth from the full dynamics at the true state. Every error must be within the table's bound.\n\n";
     md += "| surrogate | output | samples | max | RMS | table bound | within bound |\n|---|---|---:|---:|---:|---:|---:|\n";
     for (point, errors) in &summary.errors {
         for e in errors {

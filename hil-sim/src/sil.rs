@@ -204,7 +204,7 @@ pub struct SampleRecord {
     /// The truth's outcome.
     pub outcome: String,
     /// |surrogate − truth| per output of the deployment surrogate at the
-    /// first touchdown after braking (none without one).
+    /// first touchdown (none without one).
     pub deployment_errors: Option<[f64; 5]>,
     /// The same for the braking surrogate.
     pub braking_errors: Option<[f64; 5]>,
@@ -297,19 +297,16 @@ impl<'a> Campaign<'a> {
             .as_ref()
             .map(|nav| (nav, decide(self.store, DecisionPoint::Braking, nav)));
         let combined_go = deployment.go && braking.as_ref().is_none_or(|(_, d)| d.go);
-        // Surrogate errors at the first touchdown after braking.
-        let truth_outputs = truth
-            .first_touchdown
-            .filter(|_| !truth.before_braking)
-            .map(|t| {
-                [
-                    t.position_m[0],
-                    t.position_m[1],
-                    t.position_m[2],
-                    t.speed_cm_s / 100.0,
-                    t.impact_angle_deg,
-                ]
-            });
+        // Surrogate errors at the first touchdown.
+        let truth_outputs = truth.first_touchdown.map(|t| {
+            [
+                t.position_m[0],
+                t.position_m[1],
+                t.position_m[2],
+                t.speed_cm_s / 100.0,
+                t.impact_angle_deg,
+            ]
+        });
         let uncertain = |with_deployment: bool| -> Vec<f32> {
             let mut x = Vec::new();
             if with_deployment {

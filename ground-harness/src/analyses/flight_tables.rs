@@ -41,8 +41,12 @@
 //!
 //! Landing position x, y, z (Dimorphos body frame, m), touchdown speed
 //! (m/s) and impact angle (deg from the inward normal) at the first
-//! touchdown after braking — what `fsw_core::decide` reads. A node that
-//! misses takes its closest approach, as in the design's chain.
+//! touchdown on Dimorphos — what `fsw_core::decide` reads. For the
+//! deployment surrogate that is the touchdown before the braking time when
+//! the lander gets there first (the SIL showed GOs on landers that touched
+//! down unbraked when the surrogate followed them through the body), else
+//! the touchdown after braking. A node that misses takes its closest
+//! approach, as in the design's chain.
 //!
 //! # Error bound per output
 //!
@@ -436,8 +440,10 @@ impl<'a> FlightModel<'a> {
     }
 
     /// The outputs from the true deployment offset (m) and both
-    /// manoeuvres' errors (nominal dynamics, first touchdown after
-    /// braking or closest approach).
+    /// manoeuvres' errors (nominal dynamics): the first touchdown on
+    /// Dimorphos — before the braking time if the lander gets there first
+    /// (it then never brakes), else after braking, or a miss's closest
+    /// approach.
     pub fn deployment_truth(
         &self,
         offset_m: [f64; 3],
@@ -452,7 +458,45 @@ impl<'a> FlightModel<'a> {
             deployment_error[1],
             deployment_error[2],
         ];
-        let (state, _) = self.problem.segment1(&self.decision, &xi)?;
+        let (state, touched_before_braking) = self.problem.segment1(&self.decision, &xi)?;
+        if touched_before_braking {
+            let units = self.problem.units();
+            let position = crate::vector::add(
+                self.problem.deployment_position(),
+                units.position_from_m(offset_m),
+            );
+            let velocity = self
+                .problem
+                .velocity_of_cm_s(super::design::robust::executed_cm_s(
+                    &self.decision.deployment,
+                    deployment_error[0],
+                    deployment_error[1],
+                    deployment_error[2],
+                ));
+            let run = self
+                .problem
+                .propagator()
+                .propagate(&crate::propagation::Request {
+                    impacts: crate::propagation::ImpactMode::Stop,
+                    ..crate::propagation::Request::from_state(
+                        0.0,
+                        super::design::join(position, velocity),
+                        units.time_from_h(self.decision.braking_time_h),
+                    )
+                })?;
+            if run.outcome.kind() == crate::contact::OutcomeKind::ImpactedWithoutBounce {
+                let end = run.end_state;
+                let body = self
+                    .problem
+                    .propagator()
+                    .dynamics()
+                    .secondary_body_position([end[0], end[1], end[2]]);
+                return Ok(self.outputs_of(
+                    units.position_to_m(body),
+                    self.problem.cm_s_of_velocity([end[3], end[4], end[5]]),
+                ));
+            }
+        }
         self.braking_truth(&state, braking_error)
     }
 
@@ -634,7 +678,12 @@ impl<'a> FlightModel<'a> {
             deployment_error[2],
         ];
         let (true_state, _) = self.problem.segment1(&self.decision, &xi)?;
-        let truth = self.braking_truth(&true_state, braking_error)?;
+        let truth = match point {
+            DecisionPoint::Deployment => {
+                self.deployment_truth(offset_m, deployment_error, braking_error)?
+            }
+            DecisionPoint::Braking => self.braking_truth(&true_state, braking_error)?,
+        };
         let mut x: Vec<f64> = match point {
             DecisionPoint::Deployment => {
                 let mut x: Vec<f64> = (0..3)
