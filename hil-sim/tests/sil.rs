@@ -3,6 +3,8 @@
 //! its tables arrive through the link frames, its campaign does not depend
 //! on the thread count and resumes, and the fault cases never give a GO.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use fsw_core::{DecisionPoint, decide};
 use ground_harness::analyses::design::DesignProblem;
 use ground_harness::analyses::design::point::{PointDesignConfig, point_design};
