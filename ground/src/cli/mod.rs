@@ -96,7 +96,7 @@ pub fn main() -> ExitCode {
 
 /// `error` and its sources, `outer: inner: innermost`, each said once (a
 /// message that already ends with its source's text is not repeated).
-fn chain(error: &dyn std::error::Error) -> String {
+pub(crate) fn chain(error: &dyn std::error::Error) -> String {
     let mut text = error.to_string();
     let mut source = error.source();
     while let Some(inner) = source {

@@ -165,7 +165,13 @@ fn design_number(document: &serde_json::Value, pointers: &[&str], default: f64) 
 fn run_build(args: BuildArgs) -> Result<(), CliError> {
     let started = Instant::now();
     let scenario = args.scenario.load()?;
-    let design = read_design(&args.design)?;
+    let design = read_design(&args.design).map_err(|e| {
+        CliError::Argument(format!(
+            "--design {}: {}",
+            args.design.display(),
+            super::chain(&e)
+        ))
+    })?;
     let problem = problem_of(&design, &scenario)?;
     let map = MapDirectory::read(&args.map)
         .map_err(|e| CliError::Argument(format!("--map {}: {e}", args.map.display())))?;
