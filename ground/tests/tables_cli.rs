@@ -3,6 +3,8 @@
 //! match the headers, a changed input changes them; the images reach a
 //! flight core over TCP and read back byte for byte; bad input is named.
 
+#![allow(clippy::unwrap_used)]
+
 test_support::binary_test_helpers!(ground, "CARGO_BIN_EXE_ground", "ground-tables-cli");
 
 use std::path::Path;
