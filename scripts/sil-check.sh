@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The SIL check of CI: a small point design in the precise-navigation
+# scenario (hil-sim/scenarios/sil-small.toml), a coarse γ̃ map for the
+# settle boundaries, flight tables built from them with small dispersions
+# (so that the level-2 surrogates are accurate enough to say GO), and a
+# reduced SIL campaign (--samples per surface model, default 170: about
+# 500 decisions per decision point) with --check: no GO under the fault
+# cases, every false-GO rate's 95 % upper bound at most 1 − the required
+# settle probability (0.9 here, so 0.1: a GO promises at least that
+# probability of settling), every surrogate error within its table bound.
+# Files in out/sil-check/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+samples="${1:-170}"
+out=out/sil-check
+scenario=hil-sim/scenarios/sil-small.toml
+export SOURCE_DATE_EPOCH=1790000000
+cargo build --release --quiet -p ground -p hil-sim
+ground=target/release/ground
+rm -rf "$out"
+mkdir -p "$out"
+echo "== point design ($scenario)"
+"$ground" design point --scenario "$scenario" --quiet --out "$out/design" > "$out/design.log"
+echo "== coarse γ̃ map (settle boundaries)"
+"$ground" gamma-map --scenario "$scenario" --speed-min-cm-s 2 --speed-max-cm-s 12 \
+    --speed-step-cm-s 2 --angle-max-deg 80 --angle-step-deg 20 --level 1 \
+    --check-cells 2:0 --check-samples 4 --quiet --out "$out/map" > "$out/map.log"
+echo "== flight tables"
+"$ground" tables build --scenario "$scenario" --design "$out/design/design.json" \
+    --map "$out/map" --position-3sigma-m 1 --magnitude-3sigma-percent 0.1 \
+    --pointing-3sigma-deg 0.05 --max-mean-impact-angle-deg 32 \
+    --min-settle-probability 0.9 --quiet \
+    --out "$out/tables" > "$out/tables.log"
+"$ground" tables show "$out/tables/surrogate_braking.bin"
+echo "== SIL campaign with --check ($samples samples per surface model)"
+target/release/hil-sim sil --scenario "$scenario" --tables "$out/tables" \
+    --design "$out/design/design.json" --samples "$samples" --quiet --check \
+    --out "$out/sil"
