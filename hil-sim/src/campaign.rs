@@ -234,6 +234,12 @@ pub fn summary_markdown(
             );
         }
     }
+    md += "\n## Decision margins\n\nLimit minus prediction with its error margin (positive: the limit holds), over the decisions that computed statistics.\n\n| decision | margin | min | median | max |\n|---|---|---:|---:|---:|\n";
+    for (point, rows) in &summary.margins {
+        for (name, [lo, median, hi]) in rows {
+            md += &format!("| {point} | {name} | {lo:.4} | {median:.4} | {hi:.4} |\n");
+        }
+    }
     md += "\n## NO-GO reasons\n\n| decision | reason | count |\n|---|---|---:|\n";
     for (point, counts) in &summary.reasons {
         for (reason, count) in counts {

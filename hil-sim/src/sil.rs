@@ -482,7 +482,19 @@ pub struct SilSummary {
     pub reasons: BTreeMap<String, BTreeMap<String, u64>>,
     /// Samples without a braking decision (touched down before t_Δv).
     pub without_braking_decision: u64,
+    /// Per decision point and margin: (min, median, max) over the
+    /// decisions that computed statistics.
+    pub margins: BTreeMap<String, Vec<(String, [f64; 3])>>,
 }
+
+/// Names of the margins, in `DecisionRecord::margins` order.
+pub const MARGIN_NAMES: [&str; 5] = [
+    "miss distance (m)",
+    "touchdown speed (m/s)",
+    "impact angle (deg)",
+    "footprint 3σ (m)",
+    "settle probability",
+];
 
 /// Names of the reason bits.
 pub const REASON_NAMES: [(Reasons, &str); 14] = [
@@ -600,11 +612,42 @@ pub fn summarise(records: &[SampleRecord], store: &TableStore) -> SilSummary {
             .collect();
         errors.insert(name.to_string(), summary);
     }
+    let mut margins = BTreeMap::new();
+    for (name, braking) in [("deployment", false), ("braking", true)] {
+        let values: Vec<[f32; 5]> = records
+            .iter()
+            .filter_map(|r| {
+                if braking {
+                    r.braking.as_ref()?.margins
+                } else {
+                    r.deployment.margins
+                }
+            })
+            .collect();
+        if values.is_empty() {
+            continue;
+        }
+        let rows = MARGIN_NAMES
+            .iter()
+            .enumerate()
+            .map(|(k, label)| {
+                let mut column: Vec<f64> = values.iter().map(|m| f64::from(m[k])).collect();
+                column.sort_by(f64::total_cmp);
+                let n = column.len();
+                (
+                    (*label).to_string(),
+                    [column[0], column[n / 2], column[n - 1]],
+                )
+            })
+            .collect();
+        margins.insert(name.to_string(), rows);
+    }
     SilSummary {
         confusion,
         errors,
         reasons,
         without_braking_decision,
+        margins,
     }
 }
 
