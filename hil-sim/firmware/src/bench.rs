@@ -1,0 +1,166 @@
+//! Instruction counts of the flight core on the target, in QEMU with
+//! `-icount shift=0` (one guest instruction per nanosecond of virtual
+//! time): SysTick on the core clock (25 MHz on mps2-an386, so one tick per
+//! 40 instructions) measures each call, calibrated first on a loop of known
+//! length (2 instructions per iteration). Run by
+//! `scripts/firmware-bench.sh`, which adds the static RAM from the ELF.
+
+#![no_std]
+#![no_main]
+
+use cortex_m::peripheral::{SYST, syst::SystClkSource};
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use fsw_core::store::TableStore;
+use fsw_core::surrogate::SurrogateView;
+use tables::DecisionPoint;
+
+static SURROGATE_DEPLOYMENT: &[u8] = include_bytes!("../tables/surrogate_deployment.bin");
+static SURROGATE_BRAKING: &[u8] = include_bytes!("../tables/surrogate_braking.bin");
+static LIMITS_DEPLOYMENT: &[u8] = include_bytes!("../tables/limits_deployment.bin");
+static LIMITS_BRAKING: &[u8] = include_bytes!("../tables/limits_braking.bin");
+static SETTLE_BOUNDARY: &[u8] = include_bytes!("../tables/settle_boundary.bin");
+
+/// The flight core's store, and a second one the load is measured on.
+static mut STORE: TableStore = TableStore::new();
+static mut LOAD_STORE: TableStore = TableStore::new();
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    hprintln!("panic: {}", info);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}
+
+/// SysTick ticks elapsed between two readings of the down-counter (24 bit).
+fn ticks(before: u32, after: u32) -> u32 {
+    before.wrapping_sub(after) & 0x00ff_ffff
+}
+
+/// Ticks taken by `f` (at most 2²⁴ − 1, 671 M instructions).
+fn measure(f: impl FnOnce()) -> u32 {
+    let before = SYST::get_current();
+    f();
+    let after = SYST::get_current();
+    ticks(before, after)
+}
+
+/// A loop of exactly 2 × `n` instructions (`subs`, `bne`) plus its set-up.
+#[inline(never)]
+fn known_loop(n: u32) {
+    // SAFETY: only r0 and the flags, declared clobbered.
+    unsafe {
+        core::arch::asm!(
+            "2:",
+            "subs {0}, {0}, #1",
+            "bne 2b",
+            inout(reg) n => _,
+            options(nomem, nostack),
+        );
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    let Some(mut peripherals) = cortex_m::Peripherals::take() else {
+        hprintln!("no peripherals");
+        debug::exit(debug::EXIT_FAILURE);
+        loop {
+            cortex_m::asm::bkpt();
+        }
+    };
+    peripherals.SYST.set_clock_source(SystClkSource::Core);
+    peripherals.SYST.set_reload(0x00ff_ffff);
+    peripherals.SYST.clear_current();
+    peripherals.SYST.enable_counter();
+
+    // Calibration: two loop lengths, so that the fixed cost cancels.
+    let (short, long) = (100_000u32, 1_100_000u32);
+    let t_short = measure(|| known_loop(short));
+    let t_long = measure(|| known_loop(long));
+    let per_tick = 2.0 * (long - short) as f32 / (t_long - t_short).max(1) as f32;
+    hprintln!("calibration: {} instructions per tick", per_tick);
+    let instructions = |t: u32| (t as f32 * per_tick) as u32;
+
+    // SAFETY: the stores are taken once, here; no interrupts, one thread.
+    #[allow(static_mut_refs)]
+    let (store, load_store): (&mut TableStore, &mut TableStore) =
+        unsafe { (&mut STORE, &mut LOAD_STORE) };
+    let mut failures = 0u32;
+    for image in [
+        SURROGATE_DEPLOYMENT,
+        SURROGATE_BRAKING,
+        LIMITS_DEPLOYMENT,
+        LIMITS_BRAKING,
+        SETTLE_BOUNDARY,
+    ] {
+        if store.load_active(image).is_err() {
+            failures += 1;
+        }
+    }
+    let load = measure(|| {
+        if load_store.load_active(SURROGATE_DEPLOYMENT).is_err() {
+            failures += 1;
+        }
+    });
+    hprintln!("| load_active, 715-term image | {} |", instructions(load));
+
+    if let Some(Ok(view)) = store
+        .active_surrogate(DecisionPoint::Deployment)
+        .map(|installed| SurrogateView::of_table(&installed.table))
+    {
+        let d = view.n_inputs();
+        let mut x = [0.0f32; 12];
+        for (value, spec) in x.iter_mut().zip(view.inputs()) {
+            *value = spec.lo + 0.37 * (spec.hi - spec.lo);
+        }
+        let mut out = [0.0f32; 8];
+        let evaluate = measure(|| {
+            if view.evaluate(x.get(..d).unwrap_or(&[]), &mut out).is_err() {
+                failures += 1;
+            }
+        });
+        hprintln!(
+            "| SurrogateView::evaluate, {} inputs, {} outputs, {} terms | {} |",
+            d,
+            view.n_outputs(),
+            view.n_terms(),
+            instructions(evaluate)
+        );
+        let moments = measure(|| {
+            if fsw_core::moments::moments(&view).is_err() {
+                failures += 1;
+            }
+        });
+        hprintln!(
+            "| closed-form moments of that table | {} |",
+            instructions(moments)
+        );
+        let navigated: [f32; 3] = [x[0], x[1], x[2]];
+        for (point, label) in [
+            (
+                DecisionPoint::Deployment,
+                "decide, deployment, 3 navigated + 6 uncertain, 256 samples",
+            ),
+            (DecisionPoint::Braking, "decide, braking, 1,024 samples"),
+        ] {
+            let mut go = false;
+            let t = measure(|| go = fsw_core::decide(store, point, &navigated).go);
+            hprintln!("| {} | {} |", label, instructions(t));
+            let _ = go;
+        }
+    } else {
+        failures += 1;
+    }
+    hprintln!("bench done: {} failures", failures);
+    debug::exit(if failures == 0 {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Instruction counts of the flight core on the target: the firmware's bench
+# image (hil-sim/firmware/src/bench.rs) in QEMU mps2-an386 (Cortex-M4F)
+# with -icount shift=0, SysTick calibrated on a loop of known length, on
+# the 715-term benchmark tables (hil-sim/firmware/tables/); then the static
+# RAM of the firmware image. Budgets are those of the reference processor
+# (Cortex-M4F, 100 MHz, 128 KiB SRAM, 1 MiB flash; the flight core's share
+# 64 KiB). Needs qemu-system-arm.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+(cd hil-sim/firmware && cargo build --release --quiet --bin bench --bin fsw-firmware)
+elf_dir=hil-sim/firmware/target/thumbv7em-none-eabihf/release
+raw=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+    -monitor none -serial none -semihosting-config enable=on,target=native \
+    -icount shift=0 -kernel "$elf_dir/bench")
+echo "$raw" | grep -v '^|'
+thousands() { echo "$1" | sed ':a;s/\B[0-9]\{3\}\>/,&/;ta'; }
+budget() {
+    case "$1" in
+        *evaluate*) echo "≤ 11,440 (2 × one FMA per term per output)" ;;
+        *moments*) echo "—" ;;
+        *deployment*) echo "≤ 1 M" ;;
+        *braking*) echo "≤ 2 M" ;;
+        *load_active*) echo "≤ 1 M" ;;
+        *) echo "" ;;
+    esac
+}
+echo
+echo "| what | instructions | budget |"
+echo "|---|---:|---:|"
+echo "$raw" | grep '^|' | while IFS='|' read -r _ what count _; do
+    what=$(echo "$what" | sed 's/^ *//; s/ *$//')
+    count=$(echo "$count" | tr -d ' ')
+    printf '| %s | %s | %s |\n' "$what" "$(thousands "$count")" "$(budget "$what")"
+done
+sysroot=$(rustc --print sysroot)
+llvm_size=$(find "$sysroot" -name llvm-size -type f | head -n 1)
+if [ -n "$llvm_size" ]; then
+    bss=$("$llvm_size" -A "$elf_dir/fsw-firmware" | awk '$1 == ".bss" {print $2}')
+    data=$("$llvm_size" -A "$elf_dir/fsw-firmware" | awk '$1 == ".data" {print $2}')
+    printf '| static RAM of the firmware (.bss + .data: the table store) | %s B | ≤ 65,536 B for the flight core, stack ≤ 8 KiB |\n' \
+        "$(thousands $((bss + data)))"
+fi
+if ! echo "$raw" | grep -q "bench done: 0 failures"; then
+    echo "the bench reported failures" >&2
+    exit 1
+fi
