@@ -8,7 +8,7 @@
 
 use crate::chebyshev::fill_basis;
 use crate::real::Real;
-use tables::capacity::{MAX_DEGREE, MAX_INPUTS};
+use tables::capacity::{MAX_DEGREE, MAX_INPUTS, MAX_OUTPUTS};
 use tables::{InputSpec, SurrogateTable};
 
 /// Why a surrogate could not be evaluated. Each variant prints as a
@@ -129,7 +129,7 @@ impl<'a, S: Real> SurrogateView<'a, S> {
                 capacity: saturating_u8(MAX_DEGREE),
             });
         }
-        if n_outputs == 0 || !multi_indices.len().is_multiple_of(d) {
+        if n_outputs == 0 || n_outputs > MAX_OUTPUTS || !multi_indices.len().is_multiple_of(d) {
             return Err(EvalError::InconsistentSurrogate);
         }
         let terms = multi_indices.len() / d;
@@ -284,17 +284,47 @@ impl<'a, S: Real> SurrogateView<'a, S> {
         Ok(())
     }
 
-    /// out = Σ_terms c_t Π_k basis[k][i_tk].
+    /// out = Σ_terms c_t Π_k basis[k][i_tk], for the table's output count
+    /// (monomorphised, so that the accumulators live in registers).
     fn sum_terms(&self, basis: &BasisTable<S>, out: &mut [S]) {
-        out.iter_mut().for_each(|o| *o = S::zero());
-        for (index, coefficients) in self.terms() {
+        match self.n_outputs {
+            1 => self.sum_terms_m::<1>(basis, out),
+            2 => self.sum_terms_m::<2>(basis, out),
+            3 => self.sum_terms_m::<3>(basis, out),
+            4 => self.sum_terms_m::<4>(basis, out),
+            5 => self.sum_terms_m::<5>(basis, out),
+            6 => self.sum_terms_m::<6>(basis, out),
+            7 => self.sum_terms_m::<7>(basis, out),
+            8 => self.sum_terms_m::<8>(basis, out),
+            // No view has another count (`new` refuses them).
+            _ => out.iter_mut().for_each(|o| *o = S::zero()),
+        }
+    }
+
+    /// The sum for `M` outputs. Bit for bit the plain loop over every
+    /// factor: a degree-0 factor is T₀ = 1 exactly, and multiplying by it
+    /// changes nothing, so only the others are multiplied, in input order;
+    /// each output adds `c · product` in term order, unfused.
+    fn sum_terms_m<const M: usize>(&self, basis: &BasisTable<S>, out: &mut [S]) {
+        let d = self.inputs.len();
+        let mut accumulators = [S::zero(); M];
+        let terms = self
+            .multi_indices
+            .chunks_exact(d.max(1))
+            .zip(self.coefficients.chunks_exact(M));
+        for (index, coefficients) in terms {
             let mut product = S::one();
             for (row, &n) in basis.iter().zip(index) {
-                product = product * row.get(usize::from(n)).copied().unwrap_or(S::zero());
+                if n != 0 {
+                    product = product * row.get(usize::from(n)).copied().unwrap_or(S::zero());
+                }
             }
-            for (o, &c) in out.iter_mut().zip(coefficients) {
-                *o = *o + c * product;
+            for (accumulator, &c) in accumulators.iter_mut().zip(coefficients) {
+                *accumulator = *accumulator + c * product;
             }
+        }
+        for (o, a) in out.iter_mut().zip(accumulators) {
+            *o = a;
         }
     }
 }
@@ -383,6 +413,56 @@ mod tests {
         assert_eq!(
             SurrogateView::<f64>::new(&[], 1, 2, &[], &[]).map(|_| ()),
             Err(EvalError::NoInputs)
+        );
+    }
+
+    #[test]
+    fn the_register_sum_is_bit_for_bit_the_plain_loop_over_every_factor() {
+        let mut rng = test_support::SplitMix64::new(7);
+        for m in 1..=MAX_OUTPUTS {
+            let table = test_support::to_f32(&test_support::random_surrogate(
+                &mut rng,
+                5,
+                m,
+                3,
+                &[Measure::Uniform],
+            ));
+            let view = SurrogateView::of_table(&table).unwrap();
+            for _ in 0..10 {
+                let t: [f32; 5] = core::array::from_fn(|_| rng.range(-1.0, 1.0) as f32);
+                let mut out = [0.0f32; 8];
+                view.evaluate_unit(&t, &mut out).unwrap();
+                // The plain loop: every factor, T₀ included, accumulated in
+                // memory.
+                let mut basis: BasisTable<f32> = [[0.0; MAX_DEGREE + 1]; MAX_INPUTS];
+                for (row, &value) in basis.iter_mut().zip(&t) {
+                    fill_basis(value, &mut row[..=view.max_degree()]);
+                }
+                let mut reference = [0.0f32; 8];
+                for (index, coefficients) in view.terms() {
+                    let mut product = 1.0f32;
+                    for (row, &n) in basis.iter().zip(index) {
+                        product *= row[usize::from(n)];
+                    }
+                    for (o, &c) in reference.iter_mut().zip(coefficients) {
+                        *o += c * product;
+                    }
+                }
+                for o in 0..m {
+                    assert_eq!(
+                        out[o].to_bits(),
+                        reference[o].to_bits(),
+                        "m {m}, output {o}"
+                    );
+                }
+            }
+        }
+        // More outputs than the capacity: refused.
+        let inputs = [spec(0.0, 1.0)];
+        assert_eq!(
+            SurrogateView::new(&inputs, MAX_OUTPUTS + 1, 1, &[0], &[0.0; MAX_OUTPUTS + 1])
+                .map(|_| ()),
+            Err(EvalError::InconsistentSurrogate)
         );
     }
 }

@@ -101,7 +101,10 @@ fn main() -> ! {
         }
     }
     let load = measure(|| {
-        if load_store.load_active(SURROGATE_DEPLOYMENT).is_err() {
+        if load_store
+            .load_active(core::hint::black_box(SURROGATE_DEPLOYMENT))
+            .is_err()
+        {
             failures += 1;
         }
     });
@@ -118,9 +121,11 @@ fn main() -> ! {
         }
         let mut out = [0.0f32; 8];
         let evaluate = measure(|| {
-            if view.evaluate(x.get(..d).unwrap_or(&[]), &mut out).is_err() {
+            let inputs = core::hint::black_box(x.get(..d).unwrap_or(&[]));
+            if view.evaluate(inputs, &mut out).is_err() {
                 failures += 1;
             }
+            core::hint::black_box(&out);
         });
         hprintln!(
             "| SurrogateView::evaluate, {} inputs, {} outputs, {} terms | {} |",
@@ -129,11 +134,14 @@ fn main() -> ! {
             view.n_terms(),
             instructions(evaluate)
         );
-        let moments = measure(|| {
-            if fsw_core::moments::moments(&view).is_err() {
-                failures += 1;
-            }
-        });
+        let moments = measure(
+            || match fsw_core::moments::moments(core::hint::black_box(&view)) {
+                Ok(m) => {
+                    core::hint::black_box(&m);
+                }
+                Err(_) => failures += 1,
+            },
+        );
         hprintln!(
             "| closed-form moments of that table | {} |",
             instructions(moments)
@@ -147,7 +155,14 @@ fn main() -> ! {
             (DecisionPoint::Braking, "decide, braking, 1,024 samples"),
         ] {
             let mut go = false;
-            let t = measure(|| go = fsw_core::decide(store, point, &navigated).go);
+            let t = measure(|| {
+                go = core::hint::black_box(fsw_core::decide(
+                    core::hint::black_box(&*store),
+                    point,
+                    core::hint::black_box(&navigated),
+                ))
+                .go
+            });
             hprintln!("| {} | {} |", label, instructions(t));
             let _ = go;
         }
