@@ -9,7 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 (cd hil-sim/firmware && cargo build --release --quiet --bin bench --bin fsw-firmware)
-elf_dir=hil-sim/firmware/target/thumbv7em-none-eabihf/release
+elf_dir="${CARGO_TARGET_DIR:-hil-sim/firmware/target}/thumbv7em-none-eabihf/release"
 raw=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
     -monitor none -serial none -semihosting-config enable=on,target=native \
     -icount shift=0 -kernel "$elf_dir/bench")

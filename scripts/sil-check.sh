@@ -16,7 +16,8 @@ out=out/sil-check
 scenario=hil-sim/scenarios/sil-small.toml
 export SOURCE_DATE_EPOCH=1790000000
 cargo build --release --quiet -p ground -p hil-sim
-ground=target/release/ground
+bin="${CARGO_TARGET_DIR:-target}/release"
+ground="$bin/ground"
 rm -rf "$out"
 mkdir -p "$out"
 echo "== point design ($scenario)"
@@ -33,6 +34,6 @@ echo "== flight tables"
     --out "$out/tables" > "$out/tables.log"
 "$ground" tables show "$out/tables/surrogate_braking.bin"
 echo "== SIL campaign with --check ($samples samples per surface model)"
-target/release/hil-sim sil --scenario "$scenario" --tables "$out/tables" \
+"$bin/hil-sim" sil --scenario "$scenario" --tables "$out/tables" \
     --design "$out/design/design.json" --samples "$samples" --quiet --check \
     --out "$out/sil"
