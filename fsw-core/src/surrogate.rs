@@ -8,7 +8,7 @@
 
 use crate::chebyshev::fill_basis;
 use crate::real::Real;
-use tables::capacity::{MAX_DEGREE, MAX_INPUTS, MAX_OUTPUTS};
+use tables::capacity::{MAX_DEGREE, MAX_INPUTS};
 use tables::{InputSpec, SurrogateTable};
 
 /// Why a surrogate could not be evaluated. Each variant prints as a
@@ -129,7 +129,7 @@ impl<'a, S: Real> SurrogateView<'a, S> {
                 capacity: saturating_u8(MAX_DEGREE),
             });
         }
-        if n_outputs == 0 || n_outputs > MAX_OUTPUTS || !multi_indices.len().is_multiple_of(d) {
+        if n_outputs == 0 || !multi_indices.len().is_multiple_of(d) {
             return Err(EvalError::InconsistentSurrogate);
         }
         let terms = multi_indices.len() / d;
@@ -296,8 +296,30 @@ impl<'a, S: Real> SurrogateView<'a, S> {
             6 => self.sum_terms_m::<6>(basis, out),
             7 => self.sum_terms_m::<7>(basis, out),
             8 => self.sum_terms_m::<8>(basis, out),
-            // No view has another count (`new` refuses them).
-            _ => out.iter_mut().for_each(|o| *o = S::zero()),
+            // More outputs than a flight table holds (ground analyses):
+            // the same sum, accumulated in `out`.
+            _ => self.sum_terms_any(basis, out),
+        }
+    }
+
+    /// The sum for any output count, bit for bit [`Self::sum_terms_m`].
+    fn sum_terms_any(&self, basis: &BasisTable<S>, out: &mut [S]) {
+        out.iter_mut().for_each(|o| *o = S::zero());
+        let d = self.inputs.len();
+        let terms = self
+            .multi_indices
+            .chunks_exact(d.max(1))
+            .zip(self.coefficients.chunks_exact(self.n_outputs.max(1)));
+        for (index, coefficients) in terms {
+            let mut product = S::one();
+            for (row, &n) in basis.iter().zip(index) {
+                if n != 0 {
+                    product = product * row.get(usize::from(n)).copied().unwrap_or(S::zero());
+                }
+            }
+            for (o, &c) in out.iter_mut().zip(coefficients) {
+                *o = *o + c * product;
+            }
         }
     }
 
@@ -333,6 +355,7 @@ impl<'a, S: Real> SurrogateView<'a, S> {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
     use super::*;
+    use tables::capacity::MAX_OUTPUTS;
     use tables::{InputRole, Measure};
 
     fn spec(lo: f64, hi: f64) -> InputSpec<f64> {
@@ -457,12 +480,17 @@ mod tests {
                 }
             }
         }
-        // More outputs than the capacity: refused.
-        let inputs = [spec(0.0, 1.0)];
-        assert_eq!(
-            SurrogateView::new(&inputs, MAX_OUTPUTS + 1, 1, &[0], &[0.0; MAX_OUTPUTS + 1])
-                .map(|_| ()),
-            Err(EvalError::InconsistentSurrogate)
-        );
+        // More outputs than a flight table holds (a ground analysis's
+        // surrogate): the general path, the same numbers.
+        let inputs = [spec(-1.0, 1.0)];
+        let coefficients: [f64; 2 * (MAX_OUTPUTS + 2)] =
+            core::array::from_fn(|i| 0.25 * i as f64 - 1.0);
+        let view = SurrogateView::new(&inputs, MAX_OUTPUTS + 2, 1, &[0, 1], &coefficients).unwrap();
+        let mut out = [0.0f64; MAX_OUTPUTS + 2];
+        view.evaluate(&[0.5], &mut out).unwrap();
+        for (o, value) in out.iter().enumerate() {
+            let expected = coefficients[o] + coefficients[MAX_OUTPUTS + 2 + o] * 0.5;
+            assert_eq!(value.to_bits(), expected.to_bits(), "output {o}");
+        }
     }
 }
