@@ -303,7 +303,7 @@ pub fn check(summary: &SilSummary, faults: &[FaultResult], max_false_go_rate: f6
     for (name, c) in &summary.confusion {
         let (_, upper) = c.false_go_rate();
         let text = format!(
-            "{name}: false-GO rate 95 % upper bound {upper:.4} (limit {max_false_go_rate}; {} GO)",
+            "{name}: false-GO rate 95 % upper bound {upper:.4} (limit {max_false_go_rate:.4}; {} GO)",
             c.go()
         );
         if c.go() == 0 || upper <= max_false_go_rate {
