@@ -85,4 +85,5 @@ pub use crate::limits::LimitsTable;
 pub use crate::settle::{SettleBoundaryTable, SurfaceModel};
 pub use crate::surrogate::{
     InputRole, InputSpec, Measure, Name, OutputSpec, SurrogateTable, TableScalar, Unit,
+    is_canonical,
 };

@@ -431,9 +431,15 @@ impl<S: TableScalar> SurrogateTable<S> {
                 });
             }
         }
-        // Quadratic, with an early exit per pair: at 1,600 terms about 1.3 M
-        // comparisons, done once per upload. Sorting would need a scratch
-        // permutation the size of the table.
+        // Terms in canonical order — strictly increasing by total degree,
+        // then lexicographically, the order the ground writes — cannot
+        // repeat: one pass proves it. Any other order falls back to the
+        // quadratic search (an early exit per pair: at 1,600 terms about
+        // 1.3 M comparisons), which sorting would replace only at the cost
+        // of a scratch permutation the size of the table.
+        if is_canonical(&self.multi_indices, d) {
+            return Ok(());
+        }
         for (second, later) in (0u16..).zip(self.multi_indices.chunks_exact(d)) {
             let earlier = self.multi_indices.chunks_exact(d).take(usize::from(second));
             if let Some(first) = (0u16..).zip(earlier).find(|(_, e)| *e == later) {
@@ -445,6 +451,26 @@ impl<S: TableScalar> SurrogateTable<S> {
         }
         Ok(())
     }
+}
+
+/// Whether the multi-indices (`d` per term) are strictly increasing in the
+/// canonical order: by total degree, then lexicographically.
+pub fn is_canonical(multi_indices: &[u8], d: usize) -> bool {
+    let key = |index: &[u8]| index.iter().map(|&n| u32::from(n)).sum::<u32>();
+    let mut terms = multi_indices.chunks_exact(d.max(1));
+    let Some(mut previous) = terms.next() else {
+        return true;
+    };
+    let mut previous_degree = key(previous);
+    for term in terms {
+        let degree = key(term);
+        if (degree, term) <= (previous_degree, previous) {
+            return false;
+        }
+        previous = term;
+        previous_degree = degree;
+    }
+    true
 }
 
 impl TablePayload for SurrogateTable<f32> {

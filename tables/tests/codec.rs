@@ -611,3 +611,36 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn canonical_order_is_total_degree_then_lexicographic_and_strict() {
+    use tables::is_canonical;
+    // d = 2: (0,0) < (0,1) < (1,0) < (0,2) < (1,1) < (2,0).
+    assert!(is_canonical(&[0, 0, 0, 1, 1, 0, 0, 2, 1, 1, 2, 0], 2));
+    assert!(is_canonical(&[], 2));
+    assert!(is_canonical(&[3, 1], 2));
+    // Lexicographic but not graded, a repeat, a descent: not canonical.
+    assert!(!is_canonical(&[0, 2, 1, 0], 2));
+    assert!(!is_canonical(&[0, 1, 0, 1], 2));
+    assert!(!is_canonical(&[1, 0, 0, 1], 2));
+    // A canonical table validates in one pass; the same terms with a
+    // repeat out of order are still found by the fallback.
+    let table = test_support::to_f32(&test_support::random_surrogate(
+        &mut test_support::SplitMix64::new(3),
+        4,
+        2,
+        3,
+        &[tables::Measure::Uniform],
+    ));
+    assert!(is_canonical(&table.multi_indices, 4));
+    assert_eq!(table.check(), Ok(()));
+    let mut repeated = table.clone();
+    let (first, last) = (0, repeated.n_terms as usize - 1);
+    let copy: Vec<u8> = repeated.multi_indices[4 * first..4 * first + 4].to_vec();
+    repeated.multi_indices[4 * last..4 * last + 4].copy_from_slice(&copy);
+    assert!(!is_canonical(&repeated.multi_indices, 4));
+    assert!(matches!(
+        repeated.check(),
+        Err(TableError::DuplicateMultiIndex { first: 0, .. })
+    ));
+}

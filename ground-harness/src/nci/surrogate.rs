@@ -186,11 +186,20 @@ impl ChebyshevSurrogate {
             SurrogateTable::new(&self.inputs, &self.outputs, degree).map_err(NciError::Table)?;
         let d = self.inputs.len();
         let m = self.outputs.len();
-        for (index, c) in self
+        // In the ICD's canonical order (total degree, then lexicographic),
+        // so that the flight core proves the indices distinct in one pass.
+        let mut terms: Vec<(&[u8], &[f64])> = self
             .multi_indices
             .chunks_exact(d)
             .zip(self.coefficients.chunks_exact(m))
-        {
+            .collect();
+        terms.sort_by_key(|(index, _)| {
+            (
+                index.iter().map(|&n| u32::from(n)).sum::<u32>(),
+                index.to_vec(),
+            )
+        });
+        for (index, c) in terms {
             table.push_term(index, c).map_err(NciError::Table)?;
         }
         table.check().map_err(NciError::Table)?;
