@@ -61,11 +61,11 @@
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use tables::{DecisionPoint, InputRole, InputSpec, Measure, OutputSpec, SurrogateTable};
 
 use super::design::robust::{ChainModel, UncertaintyModel};
+use super::design::validate::truncated_normal;
 use super::design::{DecisionVector, DesignError, DesignProblem};
 use crate::contact::DrawKey;
 use crate::nci::sampling::to_physical_quantile;
@@ -180,16 +180,6 @@ pub struct NavigationDraws {
     /// Navigation error of the lander's state at t_Δv (m, m, m, cm/s,
     /// cm/s, cm/s).
     pub braking_state: [f64; 6],
-}
-
-/// A standard normal truncated at ±3.
-fn truncated_normal(rng: &mut ChaCha8Rng) -> f64 {
-    loop {
-        let z: f64 = StandardNormal.sample(rng);
-        if z.abs() <= 3.0 {
-            return z;
-        }
-    }
 }
 
 impl NavigationDraws {

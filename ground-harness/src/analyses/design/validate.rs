@@ -168,7 +168,7 @@ pub fn rocks_of(tilts: &RockTilts, surface: SurfaceModel) -> Option<ContactRockM
 }
 
 /// A standard normal truncated at ±3.
-fn truncated_normal(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn truncated_normal(rng: &mut ChaCha8Rng) -> f64 {
     loop {
         let z: f64 = StandardNormal.sample(rng);
         if z.abs() <= 3.0 {
