@@ -74,6 +74,14 @@ pub fn run(
         }
         std::fs::write(&samples_path, complete).map_err(|e| file_error(&samples_path, e))?;
     } else {
+        // A finished or interrupted campaign is never overwritten silently.
+        let earlier = std::fs::metadata(&samples_path).is_ok_and(|m| m.len() > 0);
+        if earlier {
+            return Err(file_error(
+                &samples_path,
+                "an earlier campaign is here: --resume to continue it, or choose another --out",
+            ));
+        }
         std::fs::write(&samples_path, "").map_err(|e| file_error(&samples_path, e))?;
     }
     std::fs::write(&spec_path, &spec_text).map_err(|e| file_error(&spec_path, e))?;

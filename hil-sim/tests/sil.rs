@@ -273,6 +273,15 @@ fn a_campaign_is_the_same_on_one_and_two_threads_and_resumes() {
         std::fs::read(dir.join(campaign::SAMPLES_FILE)).unwrap(),
         files[0]
     );
+    // A fresh run over a finished campaign is refused, the file kept.
+    let error = campaign::run(&campaign, &spec, &dir, false, &|_, _| {})
+        .err()
+        .unwrap();
+    assert!(error.to_string().contains("earlier campaign"), "{error}");
+    assert_eq!(
+        std::fs::read(dir.join(campaign::SAMPLES_FILE)).unwrap(),
+        files[0]
+    );
     // Another spec is refused on resume.
     let other = Spec {
         design: "other".into(),
