@@ -38,7 +38,7 @@ llvm_size=$(find "$sysroot" -name llvm-size -type f | head -n 1)
 if [ -n "$llvm_size" ]; then
     bss=$("$llvm_size" -A "$elf_dir/fsw-firmware" | awk '$1 == ".bss" {print $2}')
     data=$("$llvm_size" -A "$elf_dir/fsw-firmware" | awk '$1 == ".data" {print $2}')
-    printf '| static RAM of the firmware (.bss + .data: the table store) | %s B | ≤ 65,536 B for the flight core, stack ≤ 8 KiB |\n' \
+    printf '| static RAM of the firmware (.bss + .data: the table store and the decision workspace) | %s B | ≤ 65,536 B for the flight core, stack ≤ 8 KiB |\n' \
         "$(thousands $((bss + data)))"
 fi
 if ! echo "$raw" | grep -q "bench done: 0 failures"; then

@@ -22,15 +22,15 @@
 //! probability): a value exactly on the limit is a GO.
 
 use crate::chebyshev::{derivative_bound, series};
-use crate::measure::{Marginal, inverse_cdf};
-use crate::moments::moments_with_marginals;
-use crate::sobol::Sobol;
+use crate::conditioned::{ConditionError, DecisionWorkspace};
+use crate::measure::{Marginal, SampleMap};
+use crate::sobol::{MAX_SOBOL_DIMENSIONS, Sobol};
 use crate::store::TableStore;
 use crate::surrogate::SurrogateView;
 use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 pub use tables::DecisionPoint;
-use tables::capacity::{MAX_INPUTS, MAX_OUTPUTS};
+use tables::capacity::MAX_INPUTS;
 use tables::{InputRole, LimitsTable, SettleBoundaryTable, SurrogateTable, TablePayload};
 
 /// The set of reasons for a NO-GO (empty = GO), as bit flags.
@@ -69,6 +69,9 @@ impl Reasons {
     pub const SETTLE_PROBABILITY: Reasons = Reasons(1 << 12);
     /// A table given to [`decide_with_tables`] fails its validation.
     pub const INVALID_TABLE: Reasons = Reasons(1 << 13);
+    /// The surrogate conditioned on the navigated inputs needs more terms
+    /// than the decision holds ([`crate::conditioned::MAX_CONDITIONED_TERMS`]).
+    pub const CONDITIONED_CAPACITY: Reasons = Reasons(1 << 14);
 
     /// No reason.
     pub const NONE: Reasons = Reasons(0);
@@ -175,21 +178,28 @@ pub fn largest_eigenvalue_symmetric3(a: [[f32; 3]; 3]) -> f32 {
 }
 
 /// Take the decision at `point` for the navigated state `navigated` with
-/// the store's active tables.
+/// the store's active tables; `workspace` holds the conditioned surrogate
+/// (its contents on entry do not matter).
 ///
 /// ```
-/// use fsw_core::{DecisionPoint, Reasons, TableStore, decide};
+/// use fsw_core::{DecisionPoint, DecisionWorkspace, Reasons, TableStore, decide};
 ///
 /// let store = Box::new(TableStore::new());
+/// let mut workspace = Box::new(DecisionWorkspace::new());
 /// // No tables uploaded: NO-GO, saying which is missing.
-/// let decision = decide(&store, DecisionPoint::Deployment, &[0.1, -0.2]);
+/// let decision = decide(&store, &mut workspace, DecisionPoint::Deployment, &[0.1, -0.2]);
 /// assert!(!decision.go);
 /// assert!(decision.reasons.contains(Reasons::NO_LIMITS));
 /// // A NaN in the navigation is its own reason.
-/// let decision = decide(&store, DecisionPoint::Braking, &[f32::NAN]);
+/// let decision = decide(&store, &mut workspace, DecisionPoint::Braking, &[f32::NAN]);
 /// assert!(decision.reasons.contains(Reasons::NON_FINITE_INPUT));
 /// ```
-pub fn decide(store: &TableStore, point: DecisionPoint, navigated: &[f32]) -> Decision {
+pub fn decide(
+    store: &TableStore,
+    workspace: &mut DecisionWorkspace,
+    point: DecisionPoint,
+    navigated: &[f32],
+) -> Decision {
     let mut reasons = input_reasons(navigated);
     let no_go = |reasons| Decision {
         point,
@@ -219,6 +229,7 @@ pub fn decide(store: &TableStore, point: DecisionPoint, navigated: &[f32]) -> De
         return no_go(reasons);
     };
     evaluate_decision(
+        workspace,
         point,
         &surrogate.table,
         limits,
@@ -230,6 +241,7 @@ pub fn decide(store: &TableStore, point: DecisionPoint, navigated: &[f32]) -> De
 
 /// The decision from explicit tables (the store-free core of [`decide`]).
 pub fn decide_with_tables(
+    workspace: &mut DecisionWorkspace,
     point: DecisionPoint,
     surrogate: &SurrogateTable<f32>,
     limits: &LimitsTable,
@@ -251,7 +263,9 @@ pub fn decide_with_tables(
             margins: None,
         };
     }
-    evaluate_decision(point, surrogate, limits, boundary, navigated, reasons)
+    evaluate_decision(
+        workspace, point, surrogate, limits, boundary, navigated, reasons,
+    )
 }
 
 /// Reasons found in the navigated state alone.
@@ -264,6 +278,7 @@ fn input_reasons(navigated: &[f32]) -> Reasons {
 }
 
 fn evaluate_decision(
+    workspace: &mut DecisionWorkspace,
     point: DecisionPoint,
     surrogate: &SurrogateTable<f32>,
     limits: &LimitsTable,
@@ -317,35 +332,39 @@ fn evaluate_decision(
     }
     let d = view.n_inputs();
     let marginals = marginals.get(..d).unwrap_or(&[]);
-    let Ok(moments) = moments_with_marginals(&view, marginals) else {
-        reasons.insert(Reasons::NUMERICAL_FAILURE);
-        return no_go(reasons);
+    let [px, py, pz] = limits.landing_position_outputs;
+    let outputs = [
+        px,
+        py,
+        pz,
+        limits.touchdown_speed_output,
+        limits.impact_angle_output,
+    ]
+    .map(usize::from);
+    let moments = match workspace
+        .condition(&view, marginals, outputs)
+        .and_then(|()| workspace.moments())
+    {
+        Ok(moments) => moments,
+        Err(error) => {
+            reasons.insert(match error {
+                ConditionError::Capacity => Reasons::CONDITIONED_CAPACITY,
+                ConditionError::Mismatch => Reasons::TABLE_MISMATCH,
+                ConditionError::Numerical => Reasons::NUMERICAL_FAILURE,
+            });
+            return no_go(reasons);
+        }
     };
 
-    let output = |o: u8| usize::from(o);
     let error_bound = |o: u8| {
         surrogate
             .outputs
-            .get(output(o))
+            .get(usize::from(o))
             .map_or(f32::INFINITY, |spec| spec.error_bound)
     };
-    let mean = |o: u8| moments.mean.get(output(o)).copied().unwrap_or(f32::NAN);
-    let [px, py, pz] = limits.landing_position_outputs;
-    let mean_position = [mean(px), mean(py), mean(pz)];
-    let mut position_covariance = [[0.0f32; 3]; 3];
-    for (row, &a) in position_covariance
-        .iter_mut()
-        .zip(&limits.landing_position_outputs)
-    {
-        for (entry, &b) in row.iter_mut().zip(&limits.landing_position_outputs) {
-            *entry = moments
-                .covariance
-                .get(output(a))
-                .and_then(|r| r.get(output(b)))
-                .copied()
-                .unwrap_or(f32::NAN);
-        }
-    }
+    let [mean_x, mean_y, mean_z, speed, angle] = moments.mean;
+    let mean_position = [mean_x, mean_y, mean_z];
+    let position_covariance = moments.position_covariance;
     let position_error = libm::sqrtf(
         error_bound(px) * error_bound(px)
             + error_bound(py) * error_bound(py)
@@ -370,12 +389,9 @@ fn evaluate_decision(
     } else {
         f32::NAN
     };
-    let speed = mean(limits.touchdown_speed_output);
-    let angle = mean(limits.impact_angle_output);
-
     // No quasi-random point for an uncertain input (more uncertain inputs
     // than Sobol' dimensions) cannot be credited as settling.
-    let (settled, samples) = settle_fraction(&view, marginals, limits, boundary, error_bound)
+    let (settled, samples) = settle_fraction(workspace, limits, boundary, error_bound)
         .unwrap_or((f32::NAN, limits.sample_count));
     let statistics = Statistics {
         mean_landing_position_m: mean_position,
@@ -425,51 +441,49 @@ fn evaluate_decision(
 }
 
 /// Fraction of quasi-Monte Carlo samples of the uncertain inputs whose
-/// predicted touchdown settles, conservatively (see the module docs);
-/// `None` if the sequence has no dimension for an uncertain input.
+/// predicted touchdown settles, conservatively (see the module docs), from
+/// the conditioned surrogate in `workspace`; `None` if the sequence has no
+/// dimension for an uncertain input.
 fn settle_fraction(
-    view: &SurrogateView<'_, f32>,
-    marginals: &[Marginal<f32>],
+    workspace: &mut DecisionWorkspace,
     limits: &LimitsTable,
     boundary: &SettleBoundaryTable,
     error_bound: impl Fn(u8) -> f32,
 ) -> Option<(f32, u16)> {
     let sobol = Sobol::new();
+    let n_uncertain = workspace.n_uncertain();
+    if n_uncertain > MAX_SOBOL_DIMENSIONS {
+        return None;
+    }
+    let mut maps = [SampleMap::new(tables::Measure::Uniform); MAX_INPUTS];
+    for (position, map) in maps.iter_mut().enumerate().take(n_uncertain) {
+        *map = SampleMap::new(workspace.measure(position)?);
+    }
     let (lo, hi) = (boundary.impact_angle_lo_deg, boundary.impact_angle_hi_deg);
     let half_width = (hi - lo) / 2.0;
     let slope_bound = derivative_bound(&boundary.coefficients_m_s) / half_width;
+    let angle_error = error_bound(limits.impact_angle_output);
     let margin = error_bound(limits.touchdown_speed_output)
         + boundary.error_bound_m_s
-        + slope_bound * error_bound(limits.impact_angle_output);
-    let speed_output = usize::from(limits.touchdown_speed_output);
-    let angle_output = usize::from(limits.impact_angle_output);
+        + slope_bound * angle_error;
+    let mut state = [0u32; MAX_SOBOL_DIMENSIONS];
     let mut t = [0.0f32; MAX_INPUTS];
-    let mut out = [0.0f32; MAX_OUTPUTS];
     let mut settled = 0u32;
     let samples = limits.sample_count;
     for index in 0..u32::from(samples) {
-        let mut sobol_dimension = 0;
-        for (value, marginal) in t.iter_mut().zip(marginals) {
-            *value = match marginal {
-                Marginal::Fixed(fixed) => *fixed,
-                Marginal::Measure(measure) => {
-                    let u = sobol.point::<f32>(index, sobol_dimension)?;
-                    sobol_dimension += 1;
-                    inverse_cdf(*measure, u)
-                }
-            };
+        if index > 0 {
+            sobol.advance(state.get_mut(..n_uncertain).unwrap_or(&mut []), index);
         }
-        let inputs = t.get(..marginals.len()).unwrap_or(&[]);
-        if view.evaluate_unit(inputs, &mut out).is_err() {
+        for ((value, &bits), map) in t.iter_mut().zip(&state).zip(&maps).take(n_uncertain) {
+            *value = map.apply(Sobol::unit_f32(bits));
+        }
+        let (speed, angle) = workspace.speed_and_angle(t.get(..n_uncertain).unwrap_or(&[]));
+        if !(speed.is_finite() && angle.is_finite()) {
             continue;
         }
-        let (Some(&speed), Some(&angle)) = (out.get(speed_output), out.get(angle_output)) else {
-            continue;
-        };
         // The true angle lies within θ̂ ± e_θ (and in [0°, 90°]); all of
         // that interval must be inside the boundary's, else no settling is
         // credited (never extrapolate the boundary).
-        let angle_error = error_bound(limits.impact_angle_output);
         let (low, high) = (
             (angle - angle_error).max(0.0),
             (angle + angle_error).min(90.0),

@@ -10,6 +10,8 @@
 //! evaluator of the whole project.
 //!
 //! - [`surrogate`]: the evaluator; [`chebyshev`]: 1-D recurrences.
+//! - [`conditioned`]: a decision's surrogate conditioned on the navigated
+//!   state, its moments (a sum of squares) and samples.
 //! - [`moments`], [`measure`]: closed-form mean/covariance and conditioning.
 //! - [`sobol`]: the quasi-Monte Carlo sequence.
 //! - [`decision`]: the go/no-go predicates.
@@ -22,6 +24,7 @@
 extern crate std;
 
 pub mod chebyshev;
+pub mod conditioned;
 pub mod decision;
 pub mod link;
 pub mod measure;
@@ -31,6 +34,7 @@ pub mod sobol;
 pub mod store;
 pub mod surrogate;
 
+pub use conditioned::DecisionWorkspace;
 pub use decision::{Decision, DecisionPoint, Reasons, decide, decide_with_tables};
 pub use real::Real;
 pub use store::{TableKey, TableStore, UplinkError, UplinkState};

@@ -6,6 +6,7 @@
 //! so that 0x00 only ever delimits frames. Encoding and decoding use fixed
 //! buffers of at most [`MAX_FRAME_LEN`] bytes.
 
+use crate::conditioned::DecisionWorkspace;
 use crate::decision::{Decision, DecisionPoint, decide};
 pub use crate::store::MAX_CHUNK_LEN;
 use crate::store::{DumpChunk, TableKey, TableStore, UplinkError, UplinkState};
@@ -252,16 +253,17 @@ pub fn decode_frame<'a, T: Deserialize<'a>>(frame: &'a mut [u8]) -> Result<T, Fr
     }
 }
 
-/// Apply one command frame to `store` and write the reply frame into
+/// Apply one command frame to `store` (a decision uses `workspace`) and write the reply frame into
 /// `reply` (at least [`MAX_FRAME_LEN`] bytes); returns the reply length.
 pub fn handle_frame(
     store: &mut TableStore,
+    workspace: &mut DecisionWorkspace,
     frame: &mut [u8],
     reply: &mut [u8],
 ) -> Result<usize, FrameError> {
     let mut dump = [0u8; MAX_CHUNK_LEN];
     let telemetry = match decode_frame::<Command<'_>>(frame) {
-        Ok(command) => handle_command(store, &command, &mut dump),
+        Ok(command) => handle_command(store, workspace, &command, &mut dump),
         Err(error) => Telemetry::FrameRejected(error),
     };
     encode_frame(&telemetry, reply)
@@ -270,6 +272,7 @@ pub fn handle_frame(
 /// Apply one command to `store`; `dump` receives dumped bytes.
 pub fn handle_command<'d>(
     store: &mut TableStore,
+    workspace: &mut DecisionWorkspace,
     command: &Command<'_>,
     dump: &'d mut [u8; MAX_CHUNK_LEN],
 ) -> Telemetry<'d> {
@@ -305,7 +308,7 @@ pub fn handle_command<'d>(
             active: store.active_meta(*key),
         },
         Command::Decide { point, navigated } => {
-            Telemetry::Decision(decide(store, *point, navigated))
+            Telemetry::Decision(decide(store, workspace, *point, navigated))
         }
     }
 }

@@ -30,6 +30,13 @@ pub const MOMENT_LEN: usize = 2 * tables::capacity::MAX_DEGREE + 1;
 /// output is a fixed array, so every moment a table can need is computed
 /// (a slice once let a longer request silently get zeros).
 pub fn chebyshev_moments<S: Real>(marginal: Marginal<S>, out: &mut [S; MOMENT_LEN]) {
+    chebyshev_moments_prefix(marginal, out);
+}
+
+/// Write E[T_n(t)] for n < `out.len()` (at most [`MOMENT_LEN`] are
+/// meaningful: the quadrature integrates degrees up to 2·MAX_DEGREE to
+/// rounding error). The decision asks for the 2p + 1 its degree p needs.
+pub fn chebyshev_moments_prefix<S: Real>(marginal: Marginal<S>, out: &mut [S]) {
     match marginal {
         Marginal::Fixed(t) => fill_basis(t, out),
         Marginal::Measure(Measure::Uniform) => {
@@ -57,33 +64,110 @@ pub fn chebyshev_moments<S: Real>(marginal: Marginal<S>, out: &mut [S; MOMENT_LE
 
 /// E[T_n(t)] for t ~ N(0, 1/k²) truncated to [−1, 1], by Gauss–Legendre
 /// quadrature of numerator and normaliser (odd moments are exactly zero).
-fn truncated_gaussian_moments<S: Real>(k_sigma: S, out: &mut [S; MOMENT_LEN]) {
+fn truncated_gaussian_moments<S: Real>(k_sigma: S, out: &mut [S]) {
     out.iter_mut().for_each(|v| *v = S::zero());
     let half_k2 = k_sigma * k_sigma / S::of(2.0);
     let mut normaliser = S::zero();
     let mut basis = [S::zero(); MOMENT_LEN];
-    for (node, weight) in GaussLegendre::<S>::new(GAUSS_LEGENDRE_NODES) {
-        let density = weight * (-(half_k2 * node * node)).exp();
-        normaliser = normaliser + density;
-        fill_basis(node, &mut basis);
+    let basis = basis.get_mut(..out.len()).unwrap_or(&mut []);
+    for &(positive_node, weight) in &GAUSS_LEGENDRE_128 {
+        let (positive_node, weight) = (S::of(positive_node), S::of(weight));
+        // The integrand of an even moment is even: both nodes ±x at once.
+        let density = weight * (-(half_k2 * positive_node * positive_node)).exp();
+        normaliser = normaliser + density + density;
+        fill_basis(positive_node, basis);
         for (n, (value, &b)) in out.iter_mut().zip(basis.iter()).enumerate() {
             if n % 2 == 0 {
-                *value = *value + density * b;
+                *value = *value + (density + density) * b;
             }
         }
     }
     out.iter_mut().for_each(|v| *v = *v / normaliser);
 }
 
+/// The positive nodes of the 128-point Gauss–Legendre rule on [−1, 1] and
+/// their weights (the rule is symmetric), from 50-digit Newton iterations
+/// on P₁₂₈, rounded to f64; `the_gauss_legendre_table_is_the_computed_rule`
+/// checks them against [`GaussLegendre`].
+#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+const GAUSS_LEGENDRE_128: [(f64, f64); GAUSS_LEGENDRE_NODES / 2] = [
+    (0.9998248879471319, 0.00044938096029209035),
+    (0.9990774599773758, 0.0010458126793403489),
+    (0.997733248625514, 0.0016425030186690294),
+    (0.9957927585349812, 0.0022382884309626186),
+    (0.9932571129002129, 0.0028327514714579912),
+    (0.9901278184917344, 0.0034255260409102157),
+    (0.9864067427245862, 0.004016254983738642),
+    (0.9820961084357185, 0.004604584256702955),
+    (0.9771984914639074, 0.00519016183267633),
+    (0.9717168187471366, 0.005772637542865698),
+    (0.9656543664319652, 0.006351663161707189),
+    (0.9590147578536999, 0.006926892566898814),
+    (0.9518019613412644, 0.0074979819256347285),
+    (0.9440202878302202, 0.008064589890486059),
+    (0.9356743882779164, 0.00862637779861675),
+    (0.9267692508789478, 0.009183009871660874),
+    (0.9173101980809605, 0.009734153415006806),
+    (0.9073028834017568, 0.010279479015832158),
+    (0.8967532880491582, 0.010818660739503076),
+    (0.8856677173453972, 0.011351376324080417),
+    (0.8740527969580318, 0.01187730737274028),
+    (0.8619154689395485, 0.012396139543950923),
+    (0.8492629875779689, 0.012907562739267348),
+    (0.8361029150609068, 0.013411271288616333),
+    (0.8224431169556439, 0.013906964132951985),
+    (0.8082917575079137, 0.014394345004166847),
+    (0.7936572947621933, 0.014873122602147314),
+    (0.7785484755064119, 0.015343010768865144),
+    (0.7629743300440948, 0.015803728659399347),
+    (0.746944166797062, 0.016255000909785187),
+    (0.7304675667419088, 0.016696557801589205),
+    (0.7135543776835874, 0.01712813542311138),
+    (0.6962147083695144, 0.017549475827117706),
+    (0.6784589224477192, 0.017960327185008687),
+    (0.660297632272646, 0.01836044393733134),
+    (0.6417416925623075, 0.01874958694054471),
+    (0.6228021939105849, 0.019127523609950944),
+    (0.6034904561585486, 0.019494028058706602),
+    (0.5838180216287631, 0.01984888123283086),
+    (0.5637966482266181, 0.020191871042130043),
+    (0.5434383024128103, 0.02052279248696007),
+    (0.5227551520511755, 0.02084144778075115),
+    (0.5017595591361445, 0.02114764646822135),
+    (0.48046407240417205, 0.02144120553920846),
+    (0.4588814198335522, 0.021721949538052076),
+    (0.43702450103710416, 0.02198971066846049),
+    (0.414906379552275, 0.022244328893799764),
+    (0.39254027503326744, 0.022485652032744968),
+    (0.369939555349859, 0.02271353585023646),
+    (0.3471177285976355, 0.022927844143686846),
+    (0.32408843502441337, 0.023128448824387027),
+    (0.3008654388776772, 0.02331522999406276),
+    (0.2774626201779044, 0.02348807601653591),
+    (0.2538939664226943, 0.023646883584447616),
+    (0.23017356422666, 0.023791557781003402),
+    (0.2063155909020792, 0.023922012136703457),
+    (0.18233430598533718, 0.024038168681024052),
+    (0.15824404271422493, 0.024139957989019287),
+    (0.13405919946118777, 0.02422731922281525),
+    (0.10979423112764375, 0.024300200167971867),
+    (0.08546364050451549, 0.024358557264690626),
+    (0.06108196960413957, 0.02440235563384958),
+    (0.03666379096873349, 0.024431569097850044),
+    (0.012223698960615764, 0.024446180196262518),
+];
+
 /// Iterator over the (node, weight) pairs of the n-point Gauss–Legendre rule
-/// on [−1, 1], computed by Newton's method on the Legendre recurrence (fixed
-/// memory, no tables).
+/// on [−1, 1], computed by Newton's method on the Legendre recurrence: the
+/// independent check of [`GAUSS_LEGENDRE_128`].
+#[cfg(test)]
 struct GaussLegendre<S> {
     points: usize,
     next: usize,
     pending: Option<(S, S)>,
 }
 
+#[cfg(test)]
 impl<S: Real> GaussLegendre<S> {
     fn new(points: usize) -> GaussLegendre<S> {
         GaussLegendre {
@@ -131,6 +215,7 @@ impl<S: Real> GaussLegendre<S> {
     }
 }
 
+#[cfg(test)]
 impl<S: Real> Iterator for GaussLegendre<S> {
     type Item = (S, S);
 
@@ -209,6 +294,82 @@ fn inverse_normal_lower<S: Real>(p: S, k: S) -> S {
         }
     }
     z
+}
+
+/// The inverse CDF of one input's measure in f32, for the decision's
+/// quasi-Monte Carlo samples: the same map as [`inverse_cdf`], with the
+/// truncated Gaussian's normal quantile from Wichura's rational
+/// approximation PPND7 (Applied Statistics algorithm AS 241, relative
+/// error about 1e-7, single precision's own) instead of Newton's method on
+/// erfc (≈ 900 instructions a sample on the Cortex-M4F against ≈ 60), and
+/// the truncation's tail mass computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleMap {
+    measure: Measure,
+    tail: f32,
+    inside: f32,
+    inverse_k: f32,
+}
+
+impl SampleMap {
+    /// The map of `measure`.
+    pub fn new(measure: Measure) -> SampleMap {
+        let (tail, inverse_k) = match measure {
+            Measure::TruncatedGaussian { k_sigma } => (normal_cdf(-k_sigma), 1.0 / k_sigma),
+            _ => (0.0, 1.0),
+        };
+        SampleMap {
+            measure,
+            tail,
+            inside: 1.0 - tail - tail,
+            inverse_k,
+        }
+    }
+
+    /// t ∈ [−1, 1] for u ∈ [0, 1] (clamped).
+    pub fn apply(&self, u: f32) -> f32 {
+        let u = u.clamp(0.0, 1.0);
+        match self.measure {
+            Measure::Uniform => u + u - 1.0,
+            Measure::Arcsine => -libm::cosf(core::f32::consts::PI * u),
+            Measure::TruncatedGaussian { .. } => {
+                let (lower, sign) = if u > 0.5 { (1.0 - u, 1.0) } else { (u, -1.0) };
+                let z = normal_quantile_ppnd7(self.tail + lower * self.inside);
+                (sign * (libm::fabsf(z) * self.inverse_k)).clamp(-1.0, 1.0)
+            }
+        }
+    }
+}
+
+/// Φ⁻¹(p) for p ∈ (0, 1): Wichura (1988), AS 241 PPND7.
+#[allow(clippy::excessive_precision)]
+fn normal_quantile_ppnd7(p: f32) -> f32 {
+    let q = p - 0.5;
+    if libm::fabsf(q) <= 0.425 {
+        let r = 0.180625 - q * q;
+        return q
+            * (((59.109_374_720 * r + 159.291_132_02) * r + 50.434_271_938) * r + 3.387_132_717_9)
+            / (((67.187_563_600 * r + 78.757_757_664) * r + 17.895_169_469) * r + 1.0);
+    }
+    let tail = if q < 0.0 { p } else { 1.0 - p };
+    if tail.is_nan() || tail <= 0.0 {
+        return if q < 0.0 {
+            f32::NEG_INFINITY
+        } else {
+            f32::INFINITY
+        };
+    }
+    let mut r = libm::sqrtf(-libm::logf(tail));
+    let z = if r <= 5.0 {
+        r -= 1.6;
+        (((0.170_238_211_03 * r + 1.306_728_481_6) * r + 2.756_815_390_0) * r + 1.423_437_277_7)
+            / ((0.120_211_329_75 * r + 0.737_001_642_50) * r + 1.0)
+    } else {
+        r -= 5.0;
+        (((0.017_337_203_997 * r + 0.428_682_943_37) * r + 3.081_226_386_0) * r + 6.657_905_115_0)
+            / ((0.012_258_202_635 * r + 0.241_978_942_25) * r + 1.0)
+    };
+    if q < 0.0 { -z } else { z }
 }
 
 #[cfg(test)]
@@ -363,6 +524,53 @@ mod tests {
             let single = inverse_cdf(Measure::TruncatedGaussian { k_sigma: 3.0 }, u);
             let double = inverse_cdf(Measure::TruncatedGaussian { k_sigma: 3.0 }, f64::from(u));
             assert!((f64::from(single) - double).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn the_gauss_legendre_table_is_the_computed_rule() {
+        let rule: std::vec::Vec<(f64, f64)> = GaussLegendre::new(GAUSS_LEGENDRE_NODES).collect();
+        for (i, &(node, weight)) in GAUSS_LEGENDRE_128.iter().enumerate() {
+            let (x, w) = rule[2 * i];
+            assert!((x - node).abs() < 1e-15, "node {i}: {x} against {node}");
+            assert!(
+                (w - weight).abs() < 1e-15,
+                "weight {i}: {w} against {weight}"
+            );
+            assert_eq!(rule[2 * i + 1], (-x, w));
+        }
+    }
+
+    #[test]
+    fn the_fast_f32_sample_map_is_the_inverse_cdf_to_single_precision() {
+        for measure in [
+            Measure::Uniform,
+            Measure::Arcsine,
+            Measure::TruncatedGaussian { k_sigma: 1.0 },
+            Measure::TruncatedGaussian { k_sigma: 3.0 },
+            Measure::TruncatedGaussian { k_sigma: 6.0 },
+        ] {
+            let map = SampleMap::new(measure);
+            let mut worst = 0.0f64;
+            for step in 0..=20_000 {
+                let u = step as f32 / 20_000.0;
+                let fast = f64::from(map.apply(u));
+                let exact = inverse_cdf(measure, f64::from(u));
+                worst = worst.max((fast - exact).abs());
+            }
+            // A few f32 ulps of t (|t| ≤ 1), 4e-7 at the Gaussian tails.
+            assert!(worst < 1e-6, "{measure:?}: worst {worst:e}");
+        }
+        // The normal quantile itself, against Newton in f64, far into the
+        // tails.
+        for exponent in 1..=30 {
+            let p = 0.5f64.powi(exponent);
+            let fast = f64::from(normal_quantile_ppnd7(p as f32));
+            let exact = inverse_normal_lower(p, 40.0);
+            assert!(
+                (fast - exact).abs() < 2e-6 * exact.abs().max(1.0),
+                "p = {p:e}: {fast} against {exact}"
+            );
         }
     }
 }

@@ -106,6 +106,26 @@ impl Sobol {
         Some(x)
     }
 
+    /// Move `state` (the integer coordinates of point `index − 1`, one per
+    /// dimension from 0) to point `index` ≥ 1: in Gray-code order
+    /// consecutive points differ by one direction number,
+    /// x(n) = x(n − 1) ⊕ V[trailing zeros of n]. The sequential sampler
+    /// of the decisions (4 instructions a coordinate instead of a loop
+    /// over the index's bits); `state` starts at point 0, all zeros.
+    pub fn advance(&self, state: &mut [u32], index: u32) {
+        let bit = index.trailing_zeros() as usize;
+        for (x, directions) in state.iter_mut().zip(DIRECTIONS.iter()) {
+            *x ^= directions.get(bit).copied().unwrap_or(0);
+        }
+    }
+
+    /// The f32 in [0, 1) of an integer coordinate, as [`Self::point`] gives
+    /// it (the centre of its 2⁻³² cell): u32 → f32 rounds once, as the
+    /// exact f64 of `point` rounded to f32 does.
+    pub fn unit_f32(bits: u32) -> f32 {
+        (bits as f32 + 0.5) * (1.0 / 4_294_967_296.0)
+    }
+
     /// Coordinate `dimension` of point `index` in [0, 1), shifted to the
     /// centre of its 2⁻³² cell so that it is never exactly 0. `None` past
     /// the last dimension.
@@ -203,5 +223,27 @@ mod tests {
                 seen[cell] = true;
             }
         }
+    }
+
+    #[test]
+    fn advancing_walks_the_sequence_and_unit_f32_is_point_f32() {
+        let sobol = Sobol::new();
+        let mut state = [0u32; MAX_SOBOL_DIMENSIONS];
+        for index in 1..5000u32 {
+            sobol.advance(&mut state, index);
+            for (dimension, &x) in state.iter().enumerate() {
+                assert_eq!(
+                    Some(x),
+                    sobol.point_bits(index, dimension),
+                    "{index} {dimension}"
+                );
+                assert_eq!(
+                    Sobol::unit_f32(x).to_bits(),
+                    sobol.point::<f32>(index, dimension).unwrap().to_bits()
+                );
+            }
+        }
+        // Never exactly 0 (an infinite quantile).
+        assert!(Sobol::unit_f32(0) > 0.0);
     }
 }

@@ -217,7 +217,13 @@ fn a_table_upload_dump_and_decision_over_frames() {
     let mut frame = frame(&Command::Abort);
     frame[1] ^= 0x01;
     let mut out = vec![0u8; MAX_FRAME_LEN];
-    let n = handle_frame(&mut store, &mut frame, &mut out).unwrap();
+    let n = handle_frame(
+        &mut store,
+        &mut fsw_core::DecisionWorkspace::new(),
+        &mut frame,
+        &mut out,
+    )
+    .unwrap();
     assert!(matches!(
         decode_frame::<Telemetry<'_>>(&mut out[..n]).unwrap(),
         Telemetry::FrameRejected(_)
@@ -251,7 +257,7 @@ proptest! {
     fn random_command_frames_never_panic_the_handler(mut bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
         let mut store = Box::new(TableStore::new());
         let mut reply = vec![0u8; MAX_FRAME_LEN];
-        let n = handle_frame(&mut store, &mut bytes, &mut reply).unwrap();
+        let n = handle_frame(&mut store, &mut fsw_core::DecisionWorkspace::new(), &mut bytes, &mut reply).unwrap();
         prop_assert!(n <= MAX_FRAME_LEN);
     }
 }
@@ -297,7 +303,13 @@ fn over_length_frames_and_chunks_are_refused_with_their_own_errors() {
     });
     assert_eq!(frame.len(), 1038);
     let mut reply = vec![0u8; MAX_FRAME_LEN];
-    let len = handle_frame(&mut store, &mut frame, &mut reply).unwrap();
+    let len = handle_frame(
+        &mut store,
+        &mut fsw_core::DecisionWorkspace::new(),
+        &mut frame,
+        &mut reply,
+    )
+    .unwrap();
     let telemetry: Telemetry<'_> = decode_frame(&mut reply[..len]).unwrap();
     assert_eq!(
         telemetry,
@@ -322,7 +334,13 @@ fn over_length_frames_and_chunks_are_refused_with_their_own_errors() {
         data: &data,
     });
     assert!(frame.len() <= MAX_FRAME_LEN);
-    let len = handle_frame(&mut store, &mut frame, &mut reply).unwrap();
+    let len = handle_frame(
+        &mut store,
+        &mut fsw_core::DecisionWorkspace::new(),
+        &mut frame,
+        &mut reply,
+    )
+    .unwrap();
     let telemetry: Telemetry<'_> = decode_frame(&mut reply[..len]).unwrap();
     assert_eq!(
         telemetry,

@@ -3,7 +3,7 @@
 
 use fsw_core::decision::largest_eigenvalue_symmetric3;
 use fsw_core::store::TableStore;
-use fsw_core::{Decision, DecisionPoint, Reasons, decide, decide_with_tables};
+use fsw_core::{Decision, DecisionPoint, DecisionWorkspace, Reasons, decide, decide_with_tables};
 use tables::{LimitsTable, SettleBoundaryTable, SurrogateTable};
 use test_support::{
     decision_limits as limits, flat_settle_boundary, install,
@@ -21,7 +21,14 @@ fn decide_tables(
     b: &SettleBoundaryTable,
     nav: &[f32],
 ) -> Decision {
-    decide_with_tables(DecisionPoint::Deployment, s, l, b, nav)
+    decide_with_tables(
+        &mut DecisionWorkspace::new(),
+        DecisionPoint::Deployment,
+        s,
+        l,
+        b,
+        nav,
+    )
 }
 
 #[test]
@@ -188,23 +195,26 @@ fn bad_inputs_are_no_go_and_never_extrapolated() {
 fn missing_tables_are_no_go_with_their_reason() {
     let mut store = Box::new(TableStore::new());
     let point = DecisionPoint::Deployment;
-    assert_eq!(decide(&store, point, &[0.0]).reasons, Reasons::NO_LIMITS);
     assert_eq!(
-        decide(&store, point, &[f32::NAN]).reasons,
+        decide(&store, &mut DecisionWorkspace::new(), point, &[0.0]).reasons,
+        Reasons::NO_LIMITS
+    );
+    assert_eq!(
+        decide(&store, &mut DecisionWorkspace::new(), point, &[f32::NAN]).reasons,
         Reasons(Reasons::NO_LIMITS.0 | Reasons::NON_FINITE_INPUT.0)
     );
     install(&mut store, 0, &limits());
     assert_eq!(
-        decide(&store, point, &[0.0]).reasons,
+        decide(&store, &mut DecisionWorkspace::new(), point, &[0.0]).reasons,
         Reasons(Reasons::NO_SURROGATE.0 | Reasons::NO_SETTLE_BOUNDARY.0)
     );
     install(&mut store, 0, &surrogate(0.0, 0.0, 0.0));
     assert_eq!(
-        decide(&store, point, &[0.0]).reasons,
+        decide(&store, &mut DecisionWorkspace::new(), point, &[0.0]).reasons,
         Reasons::NO_SETTLE_BOUNDARY
     );
     install(&mut store, 1, &boundary());
-    let decision = decide(&store, point, &[0.25]);
+    let decision = decide(&store, &mut DecisionWorkspace::new(), point, &[0.25]);
     assert!(decision.go, "{decision:?}");
     assert_eq!(
         decision,
@@ -212,7 +222,13 @@ fn missing_tables_are_no_go_with_their_reason() {
     );
     // The braking point has its own limits table (id 1), not installed.
     assert_eq!(
-        decide(&store, DecisionPoint::Braking, &[0.25]).reasons,
+        decide(
+            &store,
+            &mut DecisionWorkspace::new(),
+            DecisionPoint::Braking,
+            &[0.25]
+        )
+        .reasons,
         Reasons::NO_LIMITS
     );
 }

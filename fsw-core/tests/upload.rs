@@ -262,7 +262,9 @@ proptest! {
                     }
                 }
                 Step::Corrupt { at } => {
-                    if at < sending.len() { sending[at] ^= 0x5A; }
+                    // Bytes not yet sent (those already sent are in the
+                    // store as they were).
+                    if at >= sent && at < sending.len() { sending[at] ^= 0x5A; }
                 }
                 Step::Commit => {
                     if store.commit().is_ok()

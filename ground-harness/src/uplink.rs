@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use fsw_core::link::{Command, MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame};
 use fsw_core::store::{DumpChunk, TableKey, TableStore, UplinkState};
-use fsw_core::{Decision, UplinkError as FlightUplinkError};
+use fsw_core::{Decision, DecisionWorkspace, UplinkError as FlightUplinkError};
 use tables::{TableHeader, TableMeta};
 
 /// Why an upload or an exchange failed.
@@ -222,6 +222,8 @@ pub struct LinkFaults {
 pub struct MemoryLink {
     /// The flight core's store.
     pub store: Box<TableStore>,
+    /// Its decision workspace.
+    workspace: Box<DecisionWorkspace>,
     faults: LinkFaults,
     state: u64,
     replies: VecDeque<Vec<u8>>,
@@ -232,6 +234,7 @@ impl MemoryLink {
     pub fn new(store: Box<TableStore>, faults: LinkFaults, seed: u64) -> Self {
         MemoryLink {
             store,
+            workspace: Box::new(DecisionWorkspace::new()),
             faults,
             state: seed ^ 0x9e37_79b9_7f4a_7c15,
             replies: VecDeque::new(),
@@ -284,9 +287,13 @@ impl FrameLink for MemoryLink {
                 .iter()
                 .position(|&b| b == 0)
                 .map_or(arrived.len(), |end| end + 1);
-            let len =
-                fsw_core::link::handle_frame(&mut self.store, &mut arrived[..body], &mut reply)
-                    .map_err(UplinkError::Frame)?;
+            let len = fsw_core::link::handle_frame(
+                &mut self.store,
+                &mut self.workspace,
+                &mut arrived[..body],
+                &mut reply,
+            )
+            .map_err(UplinkError::Frame)?;
             reply.truncate(len);
             for copy in self.deliver(&reply) {
                 self.replies.push_back(copy);
@@ -752,6 +759,7 @@ pub fn serve_stream<S: Read + Write>(
 ) -> std::io::Result<()> {
     let mut pending: Vec<u8> = Vec::new();
     let mut buf = [0u8; 512];
+    let mut workspace = Box::new(DecisionWorkspace::new());
     loop {
         let n = match stream.read(&mut buf) {
             Ok(0) => return Ok(()),
@@ -767,7 +775,9 @@ pub fn serve_stream<S: Read + Write>(
                 continue;
             }
             let mut reply = vec![0u8; MAX_FRAME_LEN];
-            if let Ok(len) = fsw_core::link::handle_frame(store, &mut frame, &mut reply) {
+            if let Ok(len) =
+                fsw_core::link::handle_frame(store, &mut workspace, &mut frame, &mut reply)
+            {
                 stream.write_all(&reply[..len])?;
                 stream.flush()?;
             }

@@ -131,7 +131,13 @@ fn the_frame_stream_is_the_upload_commands_and_tcp_reaches_a_flight_core() {
     while let Some(end) = pending.iter().position(|&b| b == 0) {
         let mut frame: Vec<u8> = pending.drain(..=end).collect();
         let mut reply = vec![0u8; fsw_core::link::MAX_FRAME_LEN];
-        fsw_core::link::handle_frame(&mut store, &mut frame, &mut reply).unwrap();
+        fsw_core::link::handle_frame(
+            &mut store,
+            &mut fsw_core::DecisionWorkspace::new(),
+            &mut frame,
+            &mut reply,
+        )
+        .unwrap();
     }
     for image in &images {
         let key = key_of(image).unwrap();

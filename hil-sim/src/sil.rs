@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use fsw_core::store::TableStore;
 use fsw_core::surrogate::SurrogateView;
-use fsw_core::{Decision, DecisionPoint, Reasons, decide};
+use fsw_core::{Decision, DecisionPoint, DecisionWorkspace, Reasons, decide};
 use ground_harness::analyses::design::validate::{Validation, ValidationConfig};
 use ground_harness::analyses::design::{DecisionVector, DesignProblem};
 use ground_harness::analyses::flight_tables::{FlightModel, FlightTableConfig, NavigationDraws};
@@ -286,16 +286,25 @@ impl<'a> Campaign<'a> {
         let nav_deployment: Vec<f32> = (0..3)
             .map(|k| (draws.offset_m[k] + navigation.deployment_position_m[k]) as f32)
             .collect();
-        let deployment = decide(self.store, DecisionPoint::Deployment, &nav_deployment);
+        let mut workspace = Box::new(DecisionWorkspace::new());
+        let deployment = decide(
+            self.store,
+            &mut workspace,
+            DecisionPoint::Deployment,
+            &nav_deployment,
+        );
         let braking_navigated: Option<Vec<f32>> = draws.braking_state.map(|state| {
             let offsets = self.flight.braking_offsets(&state);
             (0..6)
                 .map(|k| (offsets[k] + navigation.braking_state[k]) as f32)
                 .collect()
         });
-        let braking = braking_navigated
-            .as_ref()
-            .map(|nav| (nav, decide(self.store, DecisionPoint::Braking, nav)));
+        let braking = braking_navigated.as_ref().map(|nav| {
+            (
+                nav,
+                decide(self.store, &mut workspace, DecisionPoint::Braking, nav),
+            )
+        });
         let combined_go = deployment.go && braking.as_ref().is_none_or(|(_, d)| d.go);
         // Surrogate errors at the first touchdown.
         let truth_outputs = truth.first_touchdown.map(|t| {
@@ -497,7 +506,7 @@ pub const MARGIN_NAMES: [&str; 5] = [
 ];
 
 /// Names of the reason bits.
-pub const REASON_NAMES: [(Reasons, &str); 14] = [
+pub const REASON_NAMES: [(Reasons, &str); 15] = [
     (Reasons::NO_LIMITS, "no limits"),
     (Reasons::NO_SURROGATE, "no surrogate"),
     (Reasons::NO_SETTLE_BOUNDARY, "no settle boundary"),
@@ -512,6 +521,7 @@ pub const REASON_NAMES: [(Reasons, &str); 14] = [
     (Reasons::FOOTPRINT, "footprint"),
     (Reasons::SETTLE_PROBABILITY, "settle probability"),
     (Reasons::INVALID_TABLE, "invalid table"),
+    (Reasons::CONDITIONED_CAPACITY, "conditioned capacity"),
 ];
 
 /// The names of the set bits of `reasons`.
@@ -686,8 +696,9 @@ pub fn fault_cases(
             expected_reason: 0,
             reason: reason_names(reason.0).join(", "),
         };
+        let mut workspace = Box::new(DecisionWorkspace::new());
         for (point, x) in inputs {
-            let d = decide(store, point, &x);
+            let d = decide(store, &mut workspace, point, &x);
             result.decisions += 1;
             result.go += u64::from(d.go);
             result.expected_reason += u64::from(d.reasons.contains(reason));

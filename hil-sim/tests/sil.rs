@@ -134,12 +134,14 @@ fn the_simulator_adds_nothing_to_the_flight_core_s_decisions() {
     )
     .unwrap();
     let mut gos = 0;
+    let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
     let mut records = Vec::new();
     for surface in &config.surfaces {
         for index in 0..config.samples {
             let record = campaign.sample(*surface, index).unwrap();
             let reference = decide(
                 &direct,
+                &mut workspace,
                 DecisionPoint::Deployment,
                 &record.deployment.navigated,
             );
@@ -164,7 +166,12 @@ fn the_simulator_adds_nothing_to_the_flight_core_s_decisions() {
             assert_eq!(record.braking.is_none(), record.before_braking);
             let braking_go = match &record.braking {
                 Some(braking) => {
-                    let reference = decide(&direct, DecisionPoint::Braking, &braking.navigated);
+                    let reference = decide(
+                        &direct,
+                        &mut workspace,
+                        DecisionPoint::Braking,
+                        &braking.navigated,
+                    );
                     assert_eq!(braking.go, reference.go);
                     assert_eq!(braking.reasons, reference.reasons.0);
                     assert_eq!(

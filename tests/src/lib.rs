@@ -443,7 +443,8 @@ pub fn unchecked_frame<T: serde::Serialize>(message: &T) -> Vec<u8> {
 pub fn exchange(store: &mut TableStore, command: &Command<'_>) -> Vec<u8> {
     let mut request = frame(command);
     let mut reply = vec![0u8; MAX_FRAME_LEN];
-    let len = handle_frame(store, &mut request, &mut reply).expect("reply fits");
+    let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
+    let len = handle_frame(store, &mut workspace, &mut request, &mut reply).expect("reply fits");
     reply.truncate(len);
     reply
 }
@@ -477,8 +478,9 @@ pub fn upload_direct(
     chunk_len: usize,
 ) -> Result<(), fsw_core::UplinkError> {
     let mut dump = [0u8; fsw_core::link::MAX_CHUNK_LEN];
+    let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
     for command in fsw_core::link::upload_commands(key, image, chunk_len) {
-        match fsw_core::link::handle_command(store, &command, &mut dump) {
+        match fsw_core::link::handle_command(store, &mut workspace, &command, &mut dump) {
             Telemetry::Ack | Telemetry::Committed(_) => {}
             Telemetry::Nak(error) => return Err(error),
             other => panic!("{command:?} answered {other:?}"),

@@ -11,6 +11,7 @@
 use cortex_m::peripheral::{SYST, syst::SystClkSource};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
+use fsw_core::DecisionWorkspace;
 use fsw_core::store::TableStore;
 use fsw_core::surrogate::SurrogateView;
 use tables::DecisionPoint;
@@ -24,6 +25,8 @@ static SETTLE_BOUNDARY: &[u8] = include_bytes!("../tables/settle_boundary.bin");
 /// The flight core's store, and a second one the load is measured on.
 static mut STORE: TableStore = TableStore::new();
 static mut LOAD_STORE: TableStore = TableStore::new();
+/// The decisions' working memory.
+static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
@@ -86,8 +89,11 @@ fn main() -> ! {
 
     // SAFETY: the stores are taken once, here; no interrupts, one thread.
     #[allow(static_mut_refs)]
-    let (store, load_store): (&mut TableStore, &mut TableStore) =
-        unsafe { (&mut STORE, &mut LOAD_STORE) };
+    let (store, load_store, workspace): (
+        &mut TableStore,
+        &mut TableStore,
+        &mut DecisionWorkspace,
+    ) = unsafe { (&mut STORE, &mut LOAD_STORE, &mut WORKSPACE) };
     let mut failures = 0u32;
     for image in [
         SURROGATE_DEPLOYMENT,
@@ -134,16 +140,35 @@ fn main() -> ! {
             view.n_terms(),
             instructions(evaluate)
         );
-        let moments = measure(
-            || match fsw_core::moments::moments(core::hint::black_box(&view)) {
+        // The decision's moments: the surrogate conditioned on the three
+        // navigated inputs, mean and landing-position covariance.
+        let mut marginals = [fsw_core::measure::Marginal::Fixed(0.0f32); 12];
+        for (k, (marginal, spec)) in marginals.iter_mut().zip(view.inputs()).enumerate() {
+            *marginal = match spec.role {
+                tables::InputRole::Navigated => {
+                    fsw_core::measure::Marginal::Fixed(view.map_input(k, x[k]).unwrap_or(0.0))
+                }
+                tables::InputRole::Uncertain => fsw_core::measure::Marginal::Measure(spec.measure),
+            };
+        }
+        let moments = measure(|| {
+            let conditioned = workspace
+                .condition(
+                    core::hint::black_box(&view),
+                    marginals.get(..d).unwrap_or(&[]),
+                    [0, 1, 2, 3, 4],
+                )
+                .and_then(|()| workspace.moments());
+            match conditioned {
                 Ok(m) => {
                     core::hint::black_box(&m);
                 }
                 Err(_) => failures += 1,
-            },
-        );
+            }
+        });
         hprintln!(
-            "| closed-form moments of that table | {} |",
+            "| conditioned moments of that table (3 navigated fixed, {} terms left) | {} |",
+            workspace.n_terms(),
             instructions(moments)
         );
         let navigated: [f32; 3] = [x[0], x[1], x[2]];
@@ -158,6 +183,7 @@ fn main() -> ! {
             let t = measure(|| {
                 go = core::hint::black_box(fsw_core::decide(
                     core::hint::black_box(&*store),
+                    workspace,
                     point,
                     core::hint::black_box(&navigated),
                 ))

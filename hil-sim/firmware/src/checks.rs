@@ -4,6 +4,8 @@
 //! so that a textual comparison is a bit-for-bit comparison.
 
 use core::fmt::Write;
+use fsw_core::DecisionWorkspace;
+use fsw_core::decision::Decision;
 use fsw_core::store::TableStore;
 use fsw_core::surrogate::SurrogateView;
 use tables::DecisionPoint;
@@ -16,9 +18,47 @@ pub static LIMITS: &[u8] = include_bytes!("../../../tables/data/golden/limits.bi
 pub static SETTLE_BOUNDARY: &[u8] =
     include_bytes!("../../../tables/data/golden/settle_boundary.bin");
 
+/// The benchmark tables (`hil-sim/firmware/tables/`): 3 navigated and 6
+/// truncated-Gaussian uncertain inputs, 715 terms.
+pub static BENCH_IMAGES: [&[u8]; 5] = [
+    include_bytes!("../tables/surrogate_deployment.bin"),
+    include_bytes!("../tables/surrogate_braking.bin"),
+    include_bytes!("../tables/limits_deployment.bin"),
+    include_bytes!("../tables/limits_braking.bin"),
+    include_bytes!("../tables/settle_boundary.bin"),
+];
+
+/// One line of a decision, every f32 as its bits.
+fn print_decision(out: &mut dyn Write, decision: &Decision) {
+    let _ = writeln!(out, "go {} reasons {:08x}", decision.go, decision.reasons.0);
+    if let Some(s) = decision.statistics {
+        let [x, y, z] = s.mean_landing_position_m.map(f32::to_bits);
+        let _ = writeln!(
+            out,
+            "statistics {x:08x} {y:08x} {z:08x} {:08x} {:08x} {:08x} {:08x} {:08x}",
+            s.miss_distance_m.to_bits(),
+            s.mean_touchdown_speed_m_s.to_bits(),
+            s.mean_impact_angle_deg.to_bits(),
+            s.footprint_3sigma_m.to_bits(),
+            s.settle_probability.to_bits()
+        );
+    }
+    if let Some(m) = decision.margins {
+        let _ = writeln!(
+            out,
+            "margins {:08x} {:08x} {:08x} {:08x} {:08x}",
+            m.miss_distance_m.to_bits(),
+            m.touchdown_speed_m_s.to_bits(),
+            m.impact_angle_deg.to_bits(),
+            m.footprint_3sigma_m.to_bits(),
+            m.settle_probability.to_bits()
+        );
+    }
+}
+
 /// Runs every check on `store` (empty on entry), writing one line per
 /// result to `out`; returns the number of failed checks.
-pub fn run(out: &mut dyn Write, store: &mut TableStore) -> u32 {
+pub fn run(out: &mut dyn Write, store: &mut TableStore, workspace: &mut DecisionWorkspace) -> u32 {
     let mut failures = 0u32;
     for (name, image) in [
         ("surrogate", SURROGATE),
@@ -88,25 +128,42 @@ pub fn run(out: &mut dyn Write, store: &mut TableStore) -> u32 {
         }
     }
     for navigated in [[0.1f32, -0.2], [0.5, 0.5], [f32::NAN, 0.0]] {
-        let decision = fsw_core::decide(store, DecisionPoint::Deployment, &navigated);
-        let _ = writeln!(
+        let decision = fsw_core::decide(store, workspace, DecisionPoint::Deployment, &navigated);
+        let _ = write!(
             out,
-            "decide {:08x} {:08x}: go {} reasons {:08x}",
+            "decide {:08x} {:08x}: ",
             navigated[0].to_bits(),
             navigated[1].to_bits(),
-            decision.go,
-            decision.reasons.0
         );
-        if let Some(s) = decision.statistics {
-            let _ = writeln!(
-                out,
-                "statistics {:08x} {:08x} {:08x} {:08x} {:08x}",
-                s.miss_distance_m.to_bits(),
-                s.mean_touchdown_speed_m_s.to_bits(),
-                s.mean_impact_angle_deg.to_bits(),
-                s.footprint_3sigma_m.to_bits(),
-                s.settle_probability.to_bits()
-            );
+        print_decision(out, &decision);
+    }
+    // The benchmark tables: the conditioned moments and the
+    // truncated-Gaussian samples, at navigated states across the box.
+    for image in BENCH_IMAGES {
+        if let Err(error) = store.load_active(image) {
+            failures += 1;
+            let _ = writeln!(out, "load bench table FAILED: {error}");
+        }
+    }
+    for point in [DecisionPoint::Deployment, DecisionPoint::Braking] {
+        let Some(view) = store
+            .active_surrogate(point)
+            .and_then(|installed| SurrogateView::of_table(&installed.table).ok())
+        else {
+            failures += 1;
+            let _ = writeln!(out, "no bench surrogate");
+            continue;
+        };
+        let mut navigated = [0.0f32; 3];
+        for case in 0..4u32 {
+            for (k, (value, spec)) in navigated.iter_mut().zip(view.inputs()).enumerate() {
+                let fraction = (((case * 5 + k as u32 * 2) % 9) as f32) / 8.0;
+                *value = spec.lo + (spec.hi - spec.lo) * fraction;
+            }
+            let decision = fsw_core::decide(store, workspace, point, &navigated);
+            let _ = write!(out, "bench {point:?} {case}: ");
+            print_decision(out, &decision);
+            failures += u32::from(decision.statistics.is_none());
         }
     }
     let _ = writeln!(out, "checks done: {failures} failures");

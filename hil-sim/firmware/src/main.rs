@@ -10,10 +10,13 @@ mod checks;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio, hprintln};
+use fsw_core::DecisionWorkspace;
 use fsw_core::store::TableStore;
 
 /// The table store: all zero bytes when empty, so it lives in `.bss`.
 static mut STORE: TableStore = TableStore::new();
+/// The decisions' working memory.
+static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
@@ -39,8 +42,11 @@ fn main() -> ! {
     // there are no interrupts and no other threads.
     #[allow(static_mut_refs)]
     let store: &mut TableStore = unsafe { &mut STORE };
+    // SAFETY: as for the store.
+    #[allow(static_mut_refs)]
+    let workspace: &mut DecisionWorkspace = unsafe { &mut WORKSPACE };
     let failures = match hio::hstdout() {
-        Ok(stream) => checks::run(&mut HostOut(stream), store),
+        Ok(stream) => checks::run(&mut HostOut(stream), store, workspace),
         Err(()) => 1,
     };
     debug::exit(if failures == 0 {

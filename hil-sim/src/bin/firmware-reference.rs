@@ -9,7 +9,8 @@ mod checks;
 fn main() -> std::process::ExitCode {
     let mut store = Box::new(fsw_core::store::TableStore::new());
     let mut text = String::new();
-    let failures = checks::run(&mut text, &mut store);
+    let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
+    let failures = checks::run(&mut text, &mut store, &mut workspace);
     print!("{text}");
     if failures == 0 {
         std::process::ExitCode::SUCCESS

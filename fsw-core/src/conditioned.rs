@@ -1,0 +1,647 @@
+//! The decision's surrogate conditioned on the navigated state.
+//!
+//! With the navigated inputs fixed at the navigation solution t̂, a table
+//! Σ_k c_k Π_i T_{k_i}(t_i) collapses onto its uncertain inputs: the terms
+//! that share their uncertain multi-index u merge into one, with
+//! c̃_u = Σ_{k : k_U = u} c_k Π_{i navigated} T_{k_i}(t̂_i). The deployment
+//! benchmark table (3 navigated and 6 uncertain inputs, total degree 4)
+//! goes from 715 terms to 210. Only the outputs a decision reads are kept
+//! ([`DECISION_OUTPUTS`]: the landing position, the touchdown speed, the
+//! impact angle).
+//!
+//! **Index set.** The conditioned multi-indices are closed downwards (every
+//! index with one degree lowered is added, with a zero coefficient, if the
+//! table lacks it) and ordered canonically (total degree, then
+//! lexicographically), so that the parent of a term (its last non-zero
+//! degree set to zero) comes before it.
+//!
+//! **Means** are Σ_u c̃_u Π_i E[T_{u_i}], products of one-dimensional
+//! moments with nothing subtracted.
+//!
+//! **The landing-position covariance is a sum of squares.** For each
+//! uncertain input, its Chebyshev basis is written in the orthonormal basis
+//! φ of its measure, T_a = Σ_{b≤a} L_ab φ_b, with L the Cholesky factor of
+//! the 1-D Gram matrix G_ab = E[T_a T_b] = (μ_{a+b} + μ_{|a−b|})/2; the
+//! coefficients are converted along one input at a time (the set being
+//! closed downwards, each fibre a_i = 0, 1, … is complete), and then
+//! Σ = Σ_{u≠0} d_u d_uᵀ: a variance is non-negative by construction. The
+//! closed-form double sum Σ_ij c_i c_j (G_ij − g_i g_j) it replaces could
+//! cancel to a negative variance in f32.
+//!
+//! **Samples** (the settle check) go through the conditioned expansion for
+//! the two outputs the check reads, each term's basis product formed once,
+//! from its parent's product and one basis value.
+//!
+//! Cost: the conditioning is one hash lookup per table term, the moments
+//! O(terms × degree × inputs), a sample O(conditioned terms).
+
+use crate::chebyshev::fill_basis;
+use crate::measure::{Marginal, chebyshev_moments_prefix};
+use crate::surrogate::SurrogateView;
+use tables::Measure;
+use tables::capacity::{MAX_DEGREE, MAX_INPUTS};
+
+/// Largest number of terms of a conditioned expansion (after closing it
+/// downwards). A table that needs more is refused by the decision
+/// ([`ConditionError::Capacity`]), never truncated.
+pub const MAX_CONDITIONED_TERMS: usize = 512;
+
+/// Outputs a decision reads, in this order: landing position x, y, z, the
+/// touchdown speed, the impact angle.
+pub const DECISION_OUTPUTS: usize = 5;
+
+/// The first three decision outputs are the landing position (then the
+/// touchdown speed, then the impact angle).
+const POSITION_OUTPUTS: usize = 3;
+
+/// Slots of the open-addressing index of the keys (a power of two, at
+/// least twice the capacity).
+const HASH_SLOTS: usize = 2 * MAX_CONDITIONED_TERMS;
+/// Values of one input's basis row.
+const BASIS_ROW: usize = MAX_DEGREE + 1;
+/// The products (one per term), then a basis row per uncertain input, then
+/// the constant 1 in the last slot (a power of two, so that a masked index
+/// needs no bounds check).
+const VALUES_LEN: usize = 1024;
+const BASIS_BASE: usize = MAX_CONDITIONED_TERMS;
+const ONE_SLOT: usize = VALUES_LEN - 1;
+const VALUES_MASK: usize = VALUES_LEN - 1;
+const _: () = assert!(BASIS_BASE + MAX_INPUTS * BASIS_ROW < ONE_SLOT);
+const _: () = assert!(VALUES_LEN.is_power_of_two() && HASH_SLOTS.is_power_of_two());
+/// Lower-triangular (degree + 1)² Cholesky factor, packed.
+const TRIANGLE_LEN: usize = BASIS_ROW * (BASIS_ROW + 1) / 2;
+/// 1-D moments E[T_n], n ≤ 2 · degree.
+const MOMENTS_LEN: usize = 2 * MAX_DEGREE + 1;
+
+/// Why an expansion could not be conditioned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConditionError {
+    /// The conditioned expansion needs more than [`MAX_CONDITIONED_TERMS`]
+    /// terms.
+    Capacity,
+    /// The marginals or outputs do not fit the table.
+    Mismatch,
+    /// A Gram matrix was not positive definite in f32, or a value is not
+    /// finite.
+    Numerical,
+}
+
+/// Mean and landing-position covariance of the conditioned expansion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConditionedMoments {
+    /// Means of the [`DECISION_OUTPUTS`].
+    pub mean: [f32; DECISION_OUTPUTS],
+    /// Covariance of the landing position (the first three outputs),
+    /// symmetric, with a non-negative diagonal.
+    pub position_covariance: [[f32; 3]; 3],
+}
+
+/// A key is a u128 read big-endian from 16 bytes: the total degree (u16)
+/// in bytes 0–1, zeros in 2–3, then one byte per uncertain input, the
+/// first one first, so that keys order canonically (total degree, then
+/// lexicographically).
+const KEY_FIRST_INPUT_BYTE: usize = 4;
+const _: () = assert!(KEY_FIRST_INPUT_BYTE + MAX_INPUTS <= 16 && MAX_DEGREE <= u8::MAX as usize);
+
+/// The key of one degree more in uncertain input `position`.
+const UNIT_KEYS: [u128; MAX_INPUTS] = unit_keys();
+
+/// Only ever evaluated at compile time (it initialises a `const`), so an
+/// out-of-range index here is a build error, never a run-time panic.
+#[allow(clippy::indexing_slicing)]
+const fn unit_keys() -> [u128; MAX_INPUTS] {
+    let mut keys = [0u128; MAX_INPUTS];
+    let mut position = 0;
+    while position < MAX_INPUTS {
+        let input_shift = 8 * (15 - KEY_FIRST_INPUT_BYTE - position) as u32;
+        keys[position] = (1u128 << input_shift) | (1u128 << 112);
+        position += 1;
+    }
+    keys
+}
+
+/// The key one degree up in uncertain input `position`.
+fn unit_key(position: usize) -> u128 {
+    UNIT_KEYS.get(position).copied().unwrap_or(0)
+}
+
+/// Degree of uncertain input `position` in `key`.
+fn key_degree(key: u128, position: usize) -> usize {
+    usize::from(
+        key.to_be_bytes()
+            .get(KEY_FIRST_INPUT_BYTE + position)
+            .copied()
+            .unwrap_or(0),
+    )
+}
+
+/// Slot of a key in the hash index (multiplicative hashing of both halves).
+fn hash_slot(key: u128) -> usize {
+    let folded = (key as u64) ^ ((key >> 64) as u64).rotate_left(29);
+    (folded.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 54) as usize & (HASH_SLOTS - 1)
+}
+
+/// One term as a sample evaluates it: its product is the product of
+/// `values[parent]` (the parent term's product) and `values[slot]` (a basis
+/// value), weighted by the touchdown speed's and impact angle's
+/// coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
+struct SampleTerm {
+    speed: f32,
+    angle: f32,
+    parent: u16,
+    slot: u16,
+}
+
+/// Working memory of a decision: the conditioned expansion and its
+/// scratch. It lives with the caller (one static on board) so that a
+/// decision needs only a small stack.
+#[derive(Debug, Clone)]
+pub struct DecisionWorkspace {
+    terms: usize,
+    n_uncertain: usize,
+    max_degree: usize,
+    measures: [Measure; MAX_INPUTS],
+    keys: [u128; MAX_CONDITIONED_TERMS],
+    coefficients: [[f32; DECISION_OUTPUTS]; MAX_CONDITIONED_TERMS],
+    /// Per term, what a sample needs, contiguous.
+    plan: [SampleTerm; MAX_CONDITIONED_TERMS],
+    /// Term index + 1 per hash slot (0: empty).
+    index: [u16; HASH_SLOTS],
+    values: [f32; VALUES_LEN],
+}
+
+impl Default for DecisionWorkspace {
+    fn default() -> Self {
+        DecisionWorkspace::new()
+    }
+}
+
+impl DecisionWorkspace {
+    /// An empty workspace (usable in a `static`).
+    pub const fn new() -> DecisionWorkspace {
+        DecisionWorkspace {
+            terms: 0,
+            n_uncertain: 0,
+            max_degree: 0,
+            measures: [Measure::Uniform; MAX_INPUTS],
+            keys: [0; MAX_CONDITIONED_TERMS],
+            coefficients: [[0.0; DECISION_OUTPUTS]; MAX_CONDITIONED_TERMS],
+            plan: [SampleTerm {
+                parent: 0,
+                slot: 0,
+                speed: 0.0,
+                angle: 0.0,
+            }; MAX_CONDITIONED_TERMS],
+            index: [0; HASH_SLOTS],
+            values: [0.0; VALUES_LEN],
+        }
+    }
+
+    /// Terms of the current conditioned expansion.
+    pub fn n_terms(&self) -> usize {
+        self.terms
+    }
+
+    /// Uncertain inputs of the current conditioned expansion.
+    pub fn n_uncertain(&self) -> usize {
+        self.n_uncertain
+    }
+
+    /// The measure of uncertain input `position` (in table order among the
+    /// uncertain inputs).
+    pub fn measure(&self, position: usize) -> Option<Measure> {
+        self.measures
+            .get(..self.n_uncertain)?
+            .get(position)
+            .copied()
+    }
+
+    /// Condition `view` on `marginals` (one per input: `Fixed` for a
+    /// navigated input at its mapped value, `Measure` for an uncertain one)
+    /// keeping `outputs` (table output numbers of the decision outputs).
+    pub fn condition(
+        &mut self,
+        view: &SurrogateView<'_, f32>,
+        marginals: &[Marginal<f32>],
+        outputs: [usize; DECISION_OUTPUTS],
+    ) -> Result<(), ConditionError> {
+        let d = view.n_inputs();
+        if marginals.len() != d || outputs.iter().any(|&o| o >= view.n_outputs()) {
+            return Err(ConditionError::Mismatch);
+        }
+        self.terms = 0;
+        self.max_degree = view.max_degree();
+        self.index.iter_mut().for_each(|slot| *slot = 0);
+        // Navigated basis rows; uncertain inputs numbered in table order.
+        let mut fixed_basis = [[0.0f32; BASIS_ROW]; MAX_INPUTS];
+        let mut position_of = [usize::MAX; MAX_INPUTS];
+        let mut n_uncertain = 0usize;
+        for ((marginal, row), position) in marginals
+            .iter()
+            .zip(fixed_basis.iter_mut())
+            .zip(position_of.iter_mut())
+        {
+            match *marginal {
+                Marginal::Fixed(t) => {
+                    if !t.is_finite() || t.abs() > 1.0 {
+                        return Err(ConditionError::Numerical);
+                    }
+                    fill_basis(t, row);
+                }
+                Marginal::Measure(measure) => {
+                    if let Some(slot) = self.measures.get_mut(n_uncertain) {
+                        *slot = measure;
+                    }
+                    *position = n_uncertain;
+                    n_uncertain += 1;
+                }
+            }
+        }
+        self.n_uncertain = n_uncertain;
+        // The constant term first: the root of every parent chain.
+        self.insert(0)?;
+        for (index, coefficients) in view.terms() {
+            let mut bytes = [0u8; 16];
+            let mut total = 0u16;
+            let mut factor = 1.0f32;
+            for ((&degree, row), &position) in index.iter().zip(&fixed_basis).zip(&position_of) {
+                if degree == 0 {
+                    continue;
+                }
+                if position == usize::MAX {
+                    factor *= row.get(usize::from(degree)).copied().unwrap_or(f32::NAN);
+                } else if let Some(byte) = bytes.get_mut(KEY_FIRST_INPUT_BYTE + position) {
+                    *byte = degree;
+                    total += u16::from(degree);
+                }
+            }
+            let [high, low] = total.to_be_bytes();
+            bytes[0] = high;
+            bytes[1] = low;
+            let term = self.insert(u128::from_be_bytes(bytes))?;
+            if let Some(row) = self.coefficients.get_mut(term) {
+                for (value, &output) in row.iter_mut().zip(&outputs) {
+                    *value += factor * coefficients.get(output).copied().unwrap_or(f32::NAN);
+                }
+            }
+        }
+        self.close_downwards()?;
+        self.sort_canonically();
+        self.link_parents()
+    }
+
+    /// The index of `key`, inserting it with zero coefficients if new.
+    fn insert(&mut self, key: u128) -> Result<usize, ConditionError> {
+        let mut slot = hash_slot(key);
+        loop {
+            let entry = self.index.get(slot).copied().unwrap_or(0);
+            if entry == 0 {
+                break;
+            }
+            let term = usize::from(entry) - 1;
+            if self.keys.get(term) == Some(&key) {
+                return Ok(term);
+            }
+            slot = (slot + 1) & (HASH_SLOTS - 1);
+        }
+        let term = self.terms;
+        if term >= MAX_CONDITIONED_TERMS {
+            return Err(ConditionError::Capacity);
+        }
+        if let (Some(k), Some(c), Some(s)) = (
+            self.keys.get_mut(term),
+            self.coefficients.get_mut(term),
+            self.index.get_mut(slot),
+        ) {
+            *k = key;
+            *c = [0.0; DECISION_OUTPUTS];
+            *s = u16::try_from(term + 1).unwrap_or(0);
+        }
+        self.terms += 1;
+        Ok(term)
+    }
+
+    /// The index of `key`, if present.
+    fn find(&self, key: u128) -> Option<usize> {
+        let mut slot = hash_slot(key);
+        loop {
+            let entry = usize::from(*self.index.get(slot)?);
+            if entry == 0 {
+                return None;
+            }
+            if self.keys.get(entry - 1) == Some(&key) {
+                return Some(entry - 1);
+            }
+            slot = (slot + 1) & (HASH_SLOTS - 1);
+        }
+    }
+
+    /// Add every index with one degree lowered (zero coefficients), until
+    /// the set is closed downwards.
+    fn close_downwards(&mut self) -> Result<(), ConditionError> {
+        let mut term = 0;
+        while term < self.terms {
+            let key = self.keys.get(term).copied().unwrap_or(0);
+            for position in 0..self.n_uncertain {
+                if key_degree(key, position) > 0 {
+                    self.insert(key - unit_key(position))?;
+                }
+            }
+            term += 1;
+        }
+        Ok(())
+    }
+
+    /// Order the terms by key (canonically) if they are not already, and
+    /// rebuild the hash index. Tables written by the ground are canonical,
+    /// so this is the rare path (insertion sort, quadratic).
+    fn sort_canonically(&mut self) {
+        let n = self.terms;
+        let keys = self.keys.get(..n).unwrap_or(&[]);
+        if keys.windows(2).all(|pair| pair.first() < pair.get(1)) {
+            return;
+        }
+        for i in 1..n {
+            let mut j = i;
+            while j > 0 && self.keys.get(j - 1) > self.keys.get(j) {
+                self.keys.swap(j - 1, j);
+                self.coefficients.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        self.index.iter_mut().for_each(|slot| *slot = 0);
+        for term in 0..n {
+            let key = self.keys.get(term).copied().unwrap_or(0);
+            let mut slot = hash_slot(key);
+            while self.index.get(slot).is_some_and(|&entry| entry != 0) {
+                slot = (slot + 1) & (HASH_SLOTS - 1);
+            }
+            if let Some(entry) = self.index.get_mut(slot) {
+                *entry = u16::try_from(term + 1).unwrap_or(0);
+            }
+        }
+    }
+
+    /// Each term's parent (its last non-zero degree set to zero) and the
+    /// basis slot of the dropped factor.
+    fn link_parents(&mut self) -> Result<(), ConditionError> {
+        for term in 0..self.terms {
+            let key = self.keys.get(term).copied().unwrap_or(0);
+            let last = (0..self.n_uncertain)
+                .rev()
+                .find(|&position| key_degree(key, position) > 0);
+            let (parent, slot) = match last {
+                None => (ONE_SLOT, ONE_SLOT),
+                Some(position) => {
+                    let degree = key_degree(key, position);
+                    let mut bytes = key.to_be_bytes();
+                    let [high, low] = (u16::from_be_bytes([bytes[0], bytes[1]])
+                        - u16::try_from(degree).unwrap_or(0))
+                    .to_be_bytes();
+                    bytes[0] = high;
+                    bytes[1] = low;
+                    if let Some(byte) = bytes.get_mut(KEY_FIRST_INPUT_BYTE + position) {
+                        *byte = 0;
+                    }
+                    let parent = self
+                        .find(u128::from_be_bytes(bytes))
+                        .ok_or(ConditionError::Mismatch)?;
+                    (parent, BASIS_BASE + position * BASIS_ROW + degree)
+                }
+            };
+            let [_, _, _, speed, angle] = self
+                .coefficients
+                .get(term)
+                .copied()
+                .unwrap_or([f32::NAN; DECISION_OUTPUTS]);
+            if let Some(entry) = self.plan.get_mut(term) {
+                *entry = SampleTerm {
+                    parent: u16::try_from(parent).unwrap_or(0),
+                    slot: u16::try_from(slot).unwrap_or(0),
+                    speed,
+                    angle,
+                };
+            }
+        }
+        Ok(())
+    }
+
+    /// Fill the basis row of each uncertain input with `row_of(position)`
+    /// and form every term's product of its row entries.
+    fn products(&mut self) {
+        let terms = self.terms;
+        let values = &mut self.values;
+        if let Some(one) = values.get_mut(ONE_SLOT) {
+            *one = 1.0;
+        }
+        for (term, entry) in self.plan.iter().enumerate().take(terms) {
+            let (parent, slot) = (usize::from(entry.parent), usize::from(entry.slot));
+            // Masked indices into a power-of-two array: no bounds checks.
+            let product = values.get(parent & VALUES_MASK).copied().unwrap_or(0.0)
+                * values.get(slot & VALUES_MASK).copied().unwrap_or(0.0);
+            if let Some(value) = values.get_mut(term & VALUES_MASK) {
+                *value = product;
+            }
+        }
+    }
+
+    /// Means and landing-position covariance (see the module docs).
+    pub fn moments(&mut self) -> Result<ConditionedMoments, ConditionError> {
+        let p = self.max_degree;
+        // Means: basis rows = 1-D moments E[T_a], a ≤ p.
+        let mut moments_1d = [0.0f32; MOMENTS_LEN];
+        let mut cached: Option<Measure> = None;
+        for position in 0..self.n_uncertain {
+            let measure = self.measure(position).ok_or(ConditionError::Mismatch)?;
+            if cached != Some(measure) {
+                chebyshev_moments_prefix(Marginal::Measure(measure), &mut moments_1d);
+                cached = Some(measure);
+            }
+            let base = BASIS_BASE + position * BASIS_ROW;
+            for (a, &mu) in moments_1d.iter().enumerate().take(p + 1) {
+                if let Some(value) = self.values.get_mut(base + a) {
+                    *value = mu;
+                }
+            }
+        }
+        self.products();
+        let mut mean = [0.0f32; DECISION_OUTPUTS];
+        for (row, &g) in self
+            .coefficients
+            .iter()
+            .zip(self.values.iter())
+            .take(self.terms)
+        {
+            for (m, &c) in mean.iter_mut().zip(row) {
+                *m += c * g;
+            }
+        }
+        // Covariance: convert the position columns (no longer needed in
+        // the Chebyshev basis) to the orthonormal bases, one input at a
+        // time, in place.
+        let mut cached: Option<Measure> = None;
+        let mut factor = [0.0f32; TRIANGLE_LEN];
+        for position in 0..self.n_uncertain {
+            let measure = self.measure(position).ok_or(ConditionError::Mismatch)?;
+            if cached != Some(measure) {
+                chebyshev_moments_prefix(Marginal::Measure(measure), &mut moments_1d);
+                cholesky_of_gram(&moments_1d, p, &mut factor)?;
+                cached = Some(measure);
+            }
+            self.convert_along(position, &factor);
+        }
+        let mut position_covariance = [[0.0f32; 3]; 3];
+        for d in self.coefficients.iter().take(self.terms).skip(1) {
+            for (row, &da) in position_covariance.iter_mut().zip(d) {
+                for (entry, &db) in row.iter_mut().zip(d.iter().take(POSITION_OUTPUTS)) {
+                    *entry += da * db;
+                }
+            }
+        }
+        let finite = mean.iter().all(|v| v.is_finite())
+            && position_covariance.iter().flatten().all(|v| v.is_finite());
+        if !finite {
+            return Err(ConditionError::Numerical);
+        }
+        Ok(ConditionedMoments {
+            mean,
+            position_covariance,
+        })
+    }
+
+    /// Apply d_b = Σ_{a≥b} L_ab c_a along uncertain input `position` to
+    /// every fibre (the terms that differ only in that input's degree).
+    fn convert_along(&mut self, position: usize, factor: &[f32; TRIANGLE_LEN]) {
+        let unit = unit_key(position);
+        let mut fibre = [0usize; BASIS_ROW];
+        for term in 0..self.terms {
+            let key = self.keys.get(term).copied().unwrap_or(0);
+            if key_degree(key, position) != 0 {
+                continue;
+            }
+            let mut len = 0usize;
+            let mut member = Some(term);
+            let mut next_key = key;
+            while let Some(index) = member {
+                if let Some(slot) = fibre.get_mut(len) {
+                    *slot = index;
+                    len += 1;
+                } else {
+                    break;
+                }
+                next_key += unit;
+                member = self.find(next_key);
+            }
+            // In place, ascending b: d_b needs c_a for a ≥ b only.
+            for b in 0..len {
+                let mut sum = [0.0f32; POSITION_OUTPUTS];
+                for a in b..len {
+                    let l_ab = factor.get(a * (a + 1) / 2 + b).copied().unwrap_or(0.0);
+                    let c_a = fibre
+                        .get(a)
+                        .and_then(|&i| self.coefficients.get(i))
+                        .copied()
+                        .unwrap_or([0.0; DECISION_OUTPUTS]);
+                    for (s, c) in sum.iter_mut().zip(c_a) {
+                        *s += l_ab * c;
+                    }
+                }
+                if let Some(target) = fibre.get(b).and_then(|&i| self.coefficients.get_mut(i)) {
+                    for (t, s) in target.iter_mut().zip(sum) {
+                        *t = s;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The touchdown speed and impact angle at mapped uncertain inputs
+    /// `t_uncertain` (one per uncertain input, in [−1, 1]).
+    pub fn speed_and_angle(&mut self, t_uncertain: &[f32]) -> (f32, f32) {
+        let p = self.max_degree;
+        for (position, &t) in t_uncertain.iter().enumerate().take(self.n_uncertain) {
+            let base = BASIS_BASE + position * BASIS_ROW;
+            if let Some(row) = self.values.get_mut(base..=base + p) {
+                fill_basis(t, row);
+            }
+        }
+        let plan = self.plan.get(..self.terms).unwrap_or(&[]);
+        sample_sum(plan, &mut self.values)
+    }
+
+    /// The conditioned terms as (degrees per uncertain input, the decision
+    /// outputs' coefficients), for tests and telemetry. After
+    /// [`Self::moments`] the position columns hold the orthonormal-basis
+    /// coefficients.
+    pub fn term(&self, term: usize) -> Option<([u8; MAX_INPUTS], [f32; DECISION_OUTPUTS])> {
+        if term >= self.terms {
+            return None;
+        }
+        let key = *self.keys.get(term)?;
+        let mut degrees = [0u8; MAX_INPUTS];
+        for (position, degree) in degrees.iter_mut().enumerate().take(self.n_uncertain) {
+            *degree = u8::try_from(key_degree(key, position)).unwrap_or(u8::MAX);
+        }
+        Some((degrees, *self.coefficients.get(term)?))
+    }
+}
+
+/// Σ_terms (c_speed, c_angle) · product over `plan`, forming each product
+/// from its parent's. Out of line, so that the plan and the values are
+/// pointers in registers (inlined into a caller with the workspace at a
+/// fixed address, the addressing took a third of the loop).
+#[inline(never)]
+fn sample_sum(plan: &[SampleTerm], values: &mut [f32; VALUES_LEN]) -> (f32, f32) {
+    if let Some(one) = values.get_mut(ONE_SLOT) {
+        *one = 1.0;
+    }
+    let (mut speed, mut angle) = (0.0f32, 0.0f32);
+    for (term, entry) in plan.iter().enumerate() {
+        let (parent, slot) = (usize::from(entry.parent), usize::from(entry.slot));
+        // Masked indices into a power-of-two array: no bounds checks.
+        let product = values.get(parent & VALUES_MASK).copied().unwrap_or(0.0)
+            * values.get(slot & VALUES_MASK).copied().unwrap_or(0.0);
+        if let Some(value) = values.get_mut(term & VALUES_MASK) {
+            *value = product;
+        }
+        speed += entry.speed * product;
+        angle += entry.angle * product;
+    }
+    (speed, angle)
+}
+
+/// The Cholesky factor L (packed lower triangle) of the Gram matrix
+/// G_ab = (μ_{a+b} + μ_{|a−b|})/2, a, b ≤ p, of one input's Chebyshev basis.
+fn cholesky_of_gram(
+    moments: &[f32; MOMENTS_LEN],
+    p: usize,
+    factor: &mut [f32; TRIANGLE_LEN],
+) -> Result<(), ConditionError> {
+    let mu = |n: usize| moments.get(n).copied().unwrap_or(f32::NAN);
+    let at = |factor: &[f32; TRIANGLE_LEN], a: usize, b: usize| {
+        factor.get(a * (a + 1) / 2 + b).copied().unwrap_or(f32::NAN)
+    };
+    for a in 0..=p {
+        for b in 0..=a {
+            let gram = (mu(a + b) + mu(a - b)) * 0.5;
+            let mut sum = gram;
+            for k in 0..b {
+                sum -= at(factor, a, k) * at(factor, b, k);
+            }
+            let value = if a == b {
+                if sum.is_nan() || sum <= 0.0 {
+                    return Err(ConditionError::Numerical);
+                }
+                libm::sqrtf(sum)
+            } else {
+                sum / at(factor, b, b)
+            };
+            if let Some(entry) = factor.get_mut(a * (a + 1) / 2 + b) {
+                *entry = value;
+            }
+        }
+    }
+    Ok(())
+}
