@@ -217,8 +217,6 @@ pub fn encode_frame<T: Serialize>(message: &T, out: &mut [u8]) -> Result<usize, 
 /// Decode a frame (with or without its terminating zero) in place and parse
 /// its message, which may borrow from `frame`. A frame longer than
 /// [`MAX_FRAME_LEN`] is refused before it is read: no encoder of this
-/// protocol writes one. A frame longer than
-/// [`MAX_FRAME_LEN`] is refused before it is read: no encoder of this
 /// protocol writes one.
 pub fn decode_frame<'a, T: Deserialize<'a>>(frame: &'a mut [u8]) -> Result<T, FrameError> {
     if frame.len() > MAX_FRAME_LEN {

@@ -39,6 +39,26 @@ pub struct Spec {
     pub design: String,
 }
 
+/// The complete lines of a samples file (a partial last line, from an
+/// interrupted run, is dropped) and their records.
+fn read_complete_records(path: &Path) -> Result<(String, Vec<SampleRecord>), SilError> {
+    let text = std::fs::read_to_string(path).map_err(|e| file_error(path, e))?;
+    let complete = text.rfind('\n').map_or("", |end| &text[..=end]).to_string();
+    let mut records = Vec::new();
+    for (n, line) in complete.lines().enumerate() {
+        let record: SampleRecord = serde_json::from_str(line)
+            .map_err(|e| file_error(path, format!("line {}: {e}", n + 1)))?;
+        records.push(record);
+    }
+    Ok((complete, records))
+}
+
+/// The records of a campaign's samples file (`samples.jsonl`), in file
+/// order.
+pub fn read_records(path: &Path) -> Result<Vec<SampleRecord>, SilError> {
+    read_complete_records(path).map(|(_, records)| records)
+}
+
 /// Runs every (surface, sample) of `campaign` not already in `directory`'s
 /// samples file; `progress(done, total)` after each. Returns all records,
 /// sorted by surface then index.
@@ -63,15 +83,8 @@ pub fn run(
                 "the earlier campaign had other settings, tables or design; run without --resume or choose another --out",
             ));
         }
-        let text =
-            std::fs::read_to_string(&samples_path).map_err(|e| file_error(&samples_path, e))?;
-        // Only complete lines count; a partial last line is dropped.
-        let complete = text.rfind('\n').map_or("", |end| &text[..=end]);
-        for (n, line) in complete.lines().enumerate() {
-            let record: SampleRecord = serde_json::from_str(line)
-                .map_err(|e| file_error(&samples_path, format!("line {}: {e}", n + 1)))?;
-            records.push(record);
-        }
+        let (complete, read) = read_complete_records(&samples_path)?;
+        records = read;
         std::fs::write(&samples_path, complete).map_err(|e| file_error(&samples_path, e))?;
     } else {
         // A finished or interrupted campaign is never overwritten silently.

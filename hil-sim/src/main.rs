@@ -4,7 +4,9 @@
 //! tables of `ground tables build` (uploaded through the link frames) and
 //! writes `samples.jsonl` / `samples.csv`, `confusion.csv`,
 //! `summary.json`, `summary.md` and the margin figures; `--check` makes
-//! the exit status the CI verdict.
+//! the exit status the CI verdict. `hil-sim pil --tables DIR --sil DIR
+//! --qemu ELF` re-takes that campaign's decisions on the firmware in QEMU
+//! over its UART and fails on any difference.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,6 +34,47 @@ enum Command {
     /// against the truth, the surrogate errors, the NO-GO reasons and the
     /// fault cases.
     Sil(SilArgs),
+    /// Processor in the loop: the tables uploaded to the firmware in QEMU
+    /// (or any flight core on a serial line or TCP socket) over its UART,
+    /// then the decisions of a SIL campaign re-taken there; every decision
+    /// must equal the SIL's and the native flight core's bit for bit.
+    Pil(PilArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct PilArgs {
+    /// The tables' directory (`ground tables build`), the SIL's.
+    #[arg(long)]
+    tables: PathBuf,
+    /// The SIL campaign whose decisions are re-taken (its directory or
+    /// its samples.jsonl).
+    #[arg(long, value_name = "DIR|FILE")]
+    sil: PathBuf,
+    /// Samples of the SIL campaign (in file order) re-taken.
+    #[arg(long, default_value_t = 30)]
+    samples: usize,
+    /// Start QEMU (mps2-an386) with this firmware (the `pil` binary of
+    /// hil-sim/firmware) and talk to its UART over a local TCP socket.
+    #[arg(long, value_name = "ELF", conflicts_with_all = ["tcp", "serial"])]
+    qemu: Option<PathBuf>,
+    /// A flight core at a TCP address (e.g. QEMU's `-serial tcp::4444,server=on`).
+    #[arg(long, value_name = "HOST:PORT", conflicts_with = "serial")]
+    tcp: Option<String>,
+    /// A flight core on a serial device.
+    #[arg(long, value_name = "DEVICE")]
+    serial: Option<String>,
+    /// Baud rate of --serial.
+    #[arg(long, default_value_t = 115_200)]
+    baud: u32,
+    /// Wait for each reply (ms).
+    #[arg(long, default_value_t = 5000)]
+    timeout_ms: u64,
+    /// Output directory (default out/pil).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -88,14 +131,19 @@ struct SilArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Sil(args) => match sil(args) {
-            Ok(true) => ExitCode::SUCCESS,
-            Ok(false) => ExitCode::FAILURE,
-            Err(message) => {
-                eprintln!("error: {message}");
-                ExitCode::FAILURE
-            }
-        },
+        Command::Sil(args) => verdict(sil(args)),
+        Command::Pil(args) => verdict(pil(args)),
+    }
+}
+
+fn verdict(result: Result<bool, String>) -> ExitCode {
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
     }
 }
 
@@ -238,6 +286,184 @@ fn sil(args: SilArgs) -> Result<bool, String> {
     print!("{md}");
     println!("files in {}", out.display());
     Ok(check.is_none_or(|c| c.failures.is_empty()))
+}
+
+/// QEMU running the PIL firmware, its UART on a local TCP port; stopped
+/// when dropped.
+struct Qemu {
+    child: std::process::Child,
+    address: String,
+}
+
+impl Qemu {
+    fn start(firmware: &std::path::Path) -> Result<Qemu, String> {
+        if !firmware.is_file() {
+            return Err(format!(
+                "--qemu {}: no such firmware (build it: cd hil-sim/firmware && cargo build --release --bin pil)",
+                firmware.display()
+            ));
+        }
+        // A free port: bound by the system, released for QEMU.
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .map_err(|e| format!("finding a free port: {e}"))?
+            .port();
+        let address = format!("127.0.0.1:{port}");
+        let child = std::process::Command::new("qemu-system-arm")
+            .args([
+                "-machine",
+                "mps2-an386",
+                "-cpu",
+                "cortex-m4",
+                "-nographic",
+                "-monitor",
+                "none",
+                "-semihosting-config",
+                "enable=on,target=native",
+                "-serial",
+                &format!("tcp:{address},server=on,wait=off,nodelay=on"),
+                "-kernel",
+            ])
+            .arg(firmware)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .map_err(|e| format!("--qemu: starting qemu-system-arm: {e} (install it: apt-get install qemu-system-arm)"))?;
+        Ok(Qemu { child, address })
+    }
+
+    /// Connect to the UART, waiting for QEMU to listen.
+    fn connect(
+        &mut self,
+        timeout: std::time::Duration,
+    ) -> Result<ground_harness::uplink::StreamLink<std::net::TcpStream>, String> {
+        let deadline = Instant::now() + std::time::Duration::from_secs(20);
+        loop {
+            if let Ok(Some(status)) = self.child.try_wait() {
+                return Err(format!("qemu-system-arm exited before listening: {status}"));
+            }
+            match ground_harness::uplink::tcp_link(&self.address, timeout) {
+                Ok(link) => return Ok(link),
+                Err(e) if Instant::now() > deadline => {
+                    return Err(format!(
+                        "connecting to QEMU's UART at {}: {e}",
+                        self.address
+                    ));
+                }
+                Err(_) => std::thread::sleep(std::time::Duration::from_millis(100)),
+            }
+        }
+    }
+}
+
+impl Drop for Qemu {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn pil(args: PilArgs) -> Result<bool, String> {
+    if args.samples == 0 {
+        return Err("--samples 0: expected at least 1".into());
+    }
+    if args.timeout_ms == 0 {
+        return Err("--timeout-ms 0: expected at least 1".into());
+    }
+    let tables = TableSet::read(&args.tables).map_err(|e| format!("--tables: {e}"))?;
+    let records_path = if args.sil.is_dir() {
+        args.sil.join(campaign::SAMPLES_FILE)
+    } else {
+        args.sil.clone()
+    };
+    let records = campaign::read_records(&records_path).map_err(|e| format!("--sil: {e}"))?;
+    if records.is_empty() {
+        return Err(format!("--sil {}: no samples", records_path.display()));
+    }
+    // The native reference: the same images, through the same frames.
+    let native = tables
+        .upload(LinkFaults::default(), 1)
+        .map_err(|e| format!("uploading the tables natively: {e}"))?;
+    let settings = ground_harness::uplink::UplinkSettings {
+        timeout: std::time::Duration::from_millis(args.timeout_ms),
+        ..Default::default()
+    };
+    let quiet = args.quiet;
+    let mut log = |line: &str| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
+    let timeout = settings.timeout;
+    let failed = |e: hil_sim::pil::PilError| e.to_string();
+    let summary = match (&args.qemu, &args.tcp, &args.serial) {
+        (Some(firmware), _, _) => {
+            let mut qemu = Qemu::start(firmware)?;
+            let mut link = qemu.connect(timeout)?;
+            log(&format!(
+                "pil: QEMU mps2-an386 running {}, UART at {}",
+                firmware.display(),
+                qemu.address
+            ));
+            hil_sim::pil::run(
+                &mut link,
+                settings,
+                &tables,
+                &native,
+                &records,
+                args.samples,
+                &mut log,
+            )
+            .map_err(failed)?
+        }
+        (None, Some(address), _) => {
+            let mut link = ground_harness::uplink::tcp_link(address, timeout)
+                .map_err(|e| format!("--tcp {address}: {e}"))?;
+            hil_sim::pil::run(
+                &mut link,
+                settings,
+                &tables,
+                &native,
+                &records,
+                args.samples,
+                &mut log,
+            )
+            .map_err(failed)?
+        }
+        (None, None, Some(device)) => {
+            let mut link = ground_harness::uplink::serial_link(device, args.baud)
+                .map_err(|e| format!("--serial {device}: {e}"))?;
+            hil_sim::pil::run(
+                &mut link,
+                settings,
+                &tables,
+                &native,
+                &records,
+                args.samples,
+                &mut log,
+            )
+            .map_err(failed)?
+        }
+        (None, None, None) => {
+            return Err(
+                "the flight core: give --qemu ELF, --tcp HOST:PORT or --serial DEVICE".into(),
+            );
+        }
+    };
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/pil"));
+    std::fs::create_dir_all(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
+    let text = |e: hil_sim::sil::SilError| e.to_string();
+    campaign::write(
+        &out,
+        "pil.json",
+        &(serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n"),
+    )
+    .map_err(text)?;
+    let md = summary.markdown();
+    campaign::write(&out, "pil.md", &md).map_err(text)?;
+    print!("{md}");
+    println!("files in {}", out.display());
+    Ok(summary.passed())
 }
 
 fn hex(bytes: &[u8]) -> String {

@@ -154,7 +154,7 @@ pub struct DecisionRecord {
 }
 
 impl DecisionRecord {
-    fn of(navigated: &[f32], decision: &Decision) -> DecisionRecord {
+    pub(crate) fn of(navigated: &[f32], decision: &Decision) -> DecisionRecord {
         DecisionRecord {
             navigated: navigated.to_vec(),
             go: decision.go,

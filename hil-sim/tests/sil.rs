@@ -299,3 +299,114 @@ fn a_campaign_is_the_same_on_one_and_two_threads_and_resumes() {
         .unwrap();
     assert!(error.to_string().contains("--resume"), "{error}");
 }
+
+/// A flight core behind a link that alters one bit of every decision's
+/// telemetry (the lowest bit of the miss-distance margin): what a target
+/// that computes differently from the host looks like to the PIL check.
+struct AlteringLink(ground_harness::uplink::MemoryLink);
+
+impl ground_harness::uplink::FrameLink for AlteringLink {
+    fn send_frame(&mut self, frame: &[u8]) -> Result<(), ground_harness::uplink::UplinkError> {
+        self.0.send_frame(frame)
+    }
+
+    fn receive_frame(
+        &mut self,
+        timeout: std::time::Duration,
+    ) -> Result<Option<Vec<u8>>, ground_harness::uplink::UplinkError> {
+        use fsw_core::link::{MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame};
+        let Some(mut frame) = self.0.receive_frame(timeout)? else {
+            return Ok(None);
+        };
+        let original = frame.clone();
+        match decode_frame::<Telemetry<'_>>(&mut frame) {
+            Ok(Telemetry::Decision(mut decision)) => {
+                if let Some(margins) = decision.margins.as_mut() {
+                    margins.miss_distance_m = f32::from_bits(margins.miss_distance_m.to_bits() ^ 1);
+                }
+                let mut out = vec![0u8; MAX_FRAME_LEN];
+                let len = encode_frame(&Telemetry::Decision(decision), &mut out).unwrap();
+                out.truncate(len - 1);
+                Ok(Some(out))
+            }
+            _ => Ok(Some(original)),
+        }
+    }
+}
+
+#[test]
+fn pil_passes_on_an_identical_flight_core_over_a_lossy_link_and_fails_on_one_bit() {
+    use ground_harness::uplink::{LinkFaults, MemoryLink, UplinkSettings};
+    let f = fixture();
+    let native = f.tables.upload(LinkFaults::default(), 1).unwrap();
+    let config = SilConfig {
+        samples: 4,
+        seed: 5,
+        surfaces: vec![SurfaceModel::NominalRocks],
+    };
+    let campaign = Campaign::new(
+        &native,
+        &f.problem,
+        &f.scenario,
+        f.decision,
+        f.config.clone(),
+        config,
+    )
+    .unwrap();
+    let records: Vec<_> = (0..4)
+        .map(|i| campaign.sample(SurfaceModel::NominalRocks, i).unwrap())
+        .collect();
+    let settings = UplinkSettings {
+        timeout: std::time::Duration::from_millis(1),
+        attempts: 20,
+        ..UplinkSettings::default()
+    };
+    // A flight core in memory that loses, duplicates and corrupts frames:
+    // the retries carry the session through, every decision identical.
+    let lossy = LinkFaults {
+        drop: 0.05,
+        duplicate: 0.05,
+        corrupt: 0.05,
+    };
+    let mut link = MemoryLink::new(test_support::store(), lossy, 7);
+    let summary = hil_sim::pil::run(
+        &mut link,
+        settings,
+        &f.tables,
+        &native,
+        &records,
+        4,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(summary.passed(), "{}", summary.markdown());
+    assert_eq!(summary.tables_verified, f.tables.images.len());
+    assert!(summary.corrupted_upload_refused);
+    assert_eq!(summary.from_sil, summary.identical_to_sil);
+    assert!(summary.from_sil >= 4);
+    assert_eq!((summary.faults, summary.faults_no_go), (6, 6));
+    assert!(summary.retries > 0, "the faults were injected");
+    // One bit of one margin differs: every decision with margins is a
+    // mismatch against both references (the fault decisions have none),
+    // and the run fails.
+    let mut altering = AlteringLink(MemoryLink::new(
+        test_support::store(),
+        LinkFaults::default(),
+        7,
+    ));
+    let summary = hil_sim::pil::run(
+        &mut altering,
+        UplinkSettings::default(),
+        &f.tables,
+        &native,
+        &records,
+        4,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(!summary.passed());
+    assert_eq!(summary.identical_to_native, summary.faults);
+    assert_eq!(summary.identical_to_sil, 0);
+    assert!(summary.mismatches.iter().any(|m| m.against == "sil"));
+    assert!(summary.markdown().contains("| verdict | FAIL |"));
+}

@@ -1,0 +1,123 @@
+//! Processor in the loop: the flight core on the target (QEMU
+//! `mps2-an386`) serving the uplink protocol on UART0 (CMSDK APB UART at
+//! 0x4000_4000, QEMU's first `-serial`). Every zero-terminated frame that
+//! arrives goes to `fsw_core::link::handle_frame` and its reply goes back;
+//! an over-long frame is answered with `FrameRejected(TooLong)` once its
+//! terminator arrives. It runs until QEMU stops; `hil-sim pil` drives it.
+
+#![no_std]
+#![no_main]
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use fsw_core::DecisionWorkspace;
+use fsw_core::link::{FrameError, MAX_FRAME_LEN, Telemetry, encode_frame, handle_frame};
+use fsw_core::store::TableStore;
+
+/// The flight core's table store.
+static mut STORE: TableStore = TableStore::new();
+/// The decisions' working memory.
+static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    hprintln!("panic: {}", info);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}
+
+/// The CMSDK APB UART: DATA, STATE (bit 0 transmit buffer full, bit 1
+/// receive buffer full), CTRL (bit 0 transmit, bit 1 receive enable),
+/// BAUDDIV.
+struct Uart {
+    base: usize,
+}
+
+impl Uart {
+    const DATA: usize = 0x00;
+    const STATE: usize = 0x04;
+    const CTRL: usize = 0x08;
+    const BAUDDIV: usize = 0x10;
+    const TX_FULL: u32 = 1 << 0;
+    const RX_FULL: u32 = 1 << 1;
+
+    /// UART0 of mps2-an386, enabled (the divider is the smallest the
+    /// peripheral accepts; QEMU does not pace the bytes by it).
+    fn uart0() -> Uart {
+        let uart = Uart { base: 0x4000_4000 };
+        uart.write(Self::BAUDDIV, 16);
+        uart.write(Self::CTRL, 0b11);
+        uart
+    }
+
+    fn read(&self, offset: usize) -> u32 {
+        // SAFETY: a device register of the UART, 4-byte aligned.
+        unsafe { core::ptr::read_volatile((self.base + offset) as *const u32) }
+    }
+
+    fn write(&self, offset: usize, value: u32) {
+        // SAFETY: as for `read`.
+        unsafe { core::ptr::write_volatile((self.base + offset) as *mut u32, value) }
+    }
+
+    fn receive(&self) -> u8 {
+        while self.read(Self::STATE) & Self::RX_FULL == 0 {}
+        (self.read(Self::DATA) & 0xff) as u8
+    }
+
+    fn send(&self, bytes: &[u8]) {
+        for &byte in bytes {
+            while self.read(Self::STATE) & Self::TX_FULL != 0 {}
+            self.write(Self::DATA, u32::from(byte));
+        }
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    // SAFETY: taken once, here; no interrupts, one thread.
+    #[allow(static_mut_refs)]
+    let (store, workspace): (&mut TableStore, &mut DecisionWorkspace) =
+        unsafe { (&mut STORE, &mut WORKSPACE) };
+    let uart = Uart::uart0();
+    let mut frame = [0u8; MAX_FRAME_LEN];
+    let mut reply = [0u8; MAX_FRAME_LEN];
+    let mut len = 0usize;
+    let mut overflow = false;
+    loop {
+        let byte = uart.receive();
+        if byte != 0 {
+            match frame.get_mut(len) {
+                Some(slot) if !overflow => {
+                    *slot = byte;
+                    len += 1;
+                }
+                _ => overflow = true,
+            }
+            continue;
+        }
+        let answer = if overflow {
+            encode_frame(&Telemetry::FrameRejected(FrameError::TooLong), &mut reply)
+        } else if len == 0 {
+            // An empty frame (a lone terminator): nothing to answer.
+            continue;
+        } else {
+            match frame.get_mut(..=len) {
+                Some(body) => {
+                    if let Some(last) = body.last_mut() {
+                        *last = 0;
+                    }
+                    handle_frame(store, workspace, body, &mut reply)
+                }
+                None => encode_frame(&Telemetry::FrameRejected(FrameError::TooLong), &mut reply),
+            }
+        };
+        if let Ok(n) = answer {
+            uart.send(reply.get(..n).unwrap_or(&[]));
+        }
+        len = 0;
+        overflow = false;
+    }
+}
