@@ -8,7 +8,7 @@
 # 64 KiB). Needs qemu-system-arm.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-(cd hil-sim/firmware && cargo build --release --quiet --bin bench --bin fsw-firmware)
+(cd hil-sim/firmware && cargo build --release --quiet --bin bench --bin fsw-firmware --bin pil)
 elf_dir="${CARGO_TARGET_DIR:-hil-sim/firmware/target}/thumbv7em-none-eabihf/release"
 raw=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
     -monitor none -serial none -semihosting-config enable=on,target=native \
@@ -36,11 +36,25 @@ done
 sysroot=$(rustc --print sysroot)
 llvm_size=$(find "$sysroot" -name llvm-size -type f | head -n 1)
 if [ -n "$llvm_size" ]; then
-    bss=$("$llvm_size" -A "$elf_dir/fsw-firmware" | awk '$1 == ".bss" {print $2}')
-    data=$("$llvm_size" -A "$elf_dir/fsw-firmware" | awk '$1 == ".data" {print $2}')
-    printf '| static RAM of the firmware (.bss + .data: the table store and the decision workspace) | %s B | ≤ 65,536 B for the flight core, stack ≤ 8 KiB |\n' \
-        "$(thousands $((bss + data)))"
+    # The PIL firmware: the flight core, its UART loop and the table
+    # storage, which is flash on board (the NV symbol) and not counted.
+    pil_elf="$elf_dir/pil"
+    bss=$("$llvm_size" -A "$pil_elf" | awk '$1 == ".bss" {print $2}')
+    data=$("$llvm_size" -A "$pil_elf" | awk '$1 == ".data" {print $2}')
+    nv=$("$(dirname "$llvm_size")/llvm-nm" -S -C --radix=d "$pil_elf" | awk '$4 ~ /^pil::NV(::h[0-9a-f]+)?$/ {print $2 + 0}')
+    printf '| static RAM of the flight core (PIL firmware .bss + .data without the table storage: the store and the decision workspace) | %s B | ≤ 65,536 B for the flight core, stack ≤ 8 KiB |\n' \
+        "$(thousands $((bss + data - ${nv:-0})))"
 fi
+# The budget profile (hil-sim/firmware/memory-budget.x: 64 KiB of RAM,
+# the tables in flash): does the flight core's PIL firmware link in it?
+if budget_log=$(cd hil-sim/firmware && cargo build --release --quiet --bin pil --features budget 2>&1); then
+    echo "| the PIL firmware in the budget profile (64 KiB RAM) | links | must link |"
+else
+    over=$(echo "$budget_log" | grep -o "overflowed by [0-9]* bytes" | head -n 1)
+    echo "| the PIL firmware in the budget profile (64 KiB RAM) | does not link: RAM ${over:-overflowed} | must link |"
+fi
+# Leave the default profile's images in place for the other scripts.
+(cd hil-sim/firmware && cargo build --release --quiet --bin pil)
 if ! echo "$raw" | grep -q "bench done: 0 failures"; then
     echo "the bench reported failures" >&2
     exit 1

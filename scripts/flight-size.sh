@@ -24,12 +24,21 @@ probe=${CARGO_TARGET_DIR:-target}/$target/release/size_probe
 
 echo
 echo "== flight core linked into a minimal image ($probe)"
-echo "   (link handler -> table store, every table decoder, dump encoder, decision)"
-"$llvm_size" -A "$probe" | awk '
+echo "   (link handler -> table store, every table decoder, dump encoder, table storage, decision)"
+# Bytes of the table storage layout (two banks per slot, 2 KiB pages).
+nv=$(cargo run -q -p fsw-core --bin size_probe --features size-probe | awk '/^nv layout/ {print $3}')
+"$llvm_size" -A "$probe" | awk -v nv="${nv:-0}" '
   $1 ~ /^\.(text|rodata|data|bss|ARM\.exidx)$/ { printf "   %-12s %9d bytes\n", $1, $2; s[$1] = $2 }
   END {
     printf "   %-12s %9d bytes (.text + .rodata + .data + .ARM.exidx)\n", "flash", s[".text"] + s[".rodata"] + s[".data"] + s[".ARM.exidx"]
-    printf "   %-12s %9d bytes (.data + .bss; the table store is the .bss)\n", "static RAM", s[".data"] + s[".bss"]
+    printf "   %-12s %9d bytes (.data + .bss; the table store and the decision workspace)\n", "static RAM", s[".data"] + s[".bss"]
+    flash = s[".text"] + s[".rodata"] + s[".data"] + s[".ARM.exidx"]; ram = s[".data"] + s[".bss"]
+    print ""
+    print "== against the reference processor (Cortex-M4F, 100 MHz, 128 KiB SRAM, 1 MiB flash;"
+    print "   the flight core'"'"'s share of RAM 64 KiB, its tables in flash: fsw_core::nv, 2 KiB pages)"
+    printf "   %-28s %9d of %9d bytes  %s\n", "code and constants (flash)", flash, 1048576 - nv, (flash <= 1048576 - nv) ? "within" : "OVER"
+    printf "   %-28s %9d of %9d bytes  %s\n", "table storage (flash)", nv, 1048576, (nv <= 1048576) ? "within" : "OVER"
+    printf "   %-28s %9d of %9d bytes  %s\n", "static RAM", ram, 65536, (ram <= 65536) ? "within" : "OVER (by " ram - 65536 " bytes)"
   }'
 echo
 echo "== largest flight-core symbols"

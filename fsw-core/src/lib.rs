@@ -17,6 +17,8 @@
 //! - [`decision`]: the go/no-go predicates.
 //! - [`store`]: active/staging table slots and the uplink state machine.
 //! - [`link`]: command/telemetry frames (postcard + CRC-32 + COBS).
+//! - [`nv`]: the tables in non-volatile memory, safe against a power loss
+//!   at any write.
 
 #![no_std]
 
@@ -29,6 +31,7 @@ pub mod decision;
 pub mod link;
 pub mod measure;
 pub mod moments;
+pub mod nv;
 pub mod real;
 pub mod sobol;
 pub mod store;

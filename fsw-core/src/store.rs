@@ -145,6 +145,12 @@ pub enum UplinkError {
         /// Image length.
         total: u32,
     },
+    /// `activate` could not write the table to non-volatile memory; the
+    /// previously active table stays active.
+    #[error(
+        "the table could not be written to non-volatile memory; the previous table stays active"
+    )]
+    NotPersisted,
 }
 
 /// Where the uplink state machine is.
@@ -299,6 +305,10 @@ trait Slot {
     fn active_meta(&self) -> Option<TableMeta>;
     /// Bytes of the active image from `offset` into `out`.
     fn dump(&self, offset: u32, out: &mut [u8]) -> Result<DumpChunk, UplinkError>;
+    /// Which buffer is active.
+    fn active_index(&self) -> Option<usize>;
+    /// Make `index` the active buffer again (undoing an activation).
+    fn restore_active(&mut self, index: Option<usize>);
 }
 
 impl<T: StoredTable> Slot for SlotPair<T> {
@@ -320,6 +330,14 @@ impl<T: StoredTable> Slot for SlotPair<T> {
 
     fn dump(&self, offset: u32, out: &mut [u8]) -> Result<DumpChunk, UplinkError> {
         dump_installed(self.active(), offset, out)
+    }
+
+    fn active_index(&self) -> Option<usize> {
+        self.active
+    }
+
+    fn restore_active(&mut self, index: Option<usize>) {
+        self.active = index;
     }
 }
 
@@ -599,6 +617,33 @@ impl TableStore {
         }
         self.state = UplinkState::Idle;
         Ok(())
+    }
+
+    /// [`Self::activate`], then write the newly active table to `storage`
+    /// ([`crate::nv::persist`]) so that it survives a reset. If the write
+    /// fails (a power loss included) the previously active table is made
+    /// active again and [`UplinkError::NotPersisted`] is returned: what is
+    /// active always matches what a reset would restore.
+    pub fn activate_persisted(
+        &mut self,
+        key: TableKey,
+        storage: &mut dyn crate::nv::Storage,
+    ) -> Result<u32, UplinkError> {
+        let previous = self
+            .slots
+            .get(key)
+            .ok_or(UplinkError::NothingToActivate)?
+            .active_index();
+        self.activate(key)?;
+        match crate::nv::persist(self, key, storage) {
+            Ok(sequence) => Ok(sequence),
+            Err(_) => {
+                if let Some(slot) = self.slots.get_mut(key) {
+                    slot.restore_active(previous);
+                }
+                Err(UplinkError::NotPersisted)
+            }
+        }
     }
 
     /// Drop any open or committed upload. Active tables are untouched.

@@ -480,7 +480,7 @@ pub fn upload_direct(
     let mut dump = [0u8; fsw_core::link::MAX_CHUNK_LEN];
     let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
     for command in fsw_core::link::upload_commands(key, image, chunk_len) {
-        match fsw_core::link::handle_command(store, &mut workspace, &command, &mut dump) {
+        match fsw_core::link::handle_command(store, &mut workspace, None, &command, &mut dump) {
             Telemetry::Ack | Telemetry::Committed(_) => {}
             Telemetry::Nak(error) => return Err(error),
             other => panic!("{command:?} answered {other:?}"),

@@ -6,7 +6,8 @@
 use core::fmt::Write;
 use fsw_core::DecisionWorkspace;
 use fsw_core::decision::Decision;
-use fsw_core::store::TableStore;
+use fsw_core::nv::{NvLayout, RamStorage, Storage};
+use fsw_core::store::{TableKey, TableStore};
 use fsw_core::surrogate::SurrogateView;
 use tables::DecisionPoint;
 
@@ -27,6 +28,11 @@ pub static BENCH_IMAGES: [&[u8]; 5] = [
     include_bytes!("../tables/limits_braking.bin"),
     include_bytes!("../tables/settle_boundary.bin"),
 ];
+
+/// Page size of the checks' table storage.
+pub const NV_PAGE_LEN: usize = 2048;
+/// Bytes of the checks' table storage.
+pub const NV_LEN: usize = NvLayout::new(NV_PAGE_LEN).total_len();
 
 /// One line of a decision, every f32 as its bits.
 fn print_decision(out: &mut dyn Write, decision: &Decision) {
@@ -58,7 +64,12 @@ fn print_decision(out: &mut dyn Write, decision: &Decision) {
 
 /// Runs every check on `store` (empty on entry), writing one line per
 /// result to `out`; returns the number of failed checks.
-pub fn run(out: &mut dyn Write, store: &mut TableStore, workspace: &mut DecisionWorkspace) -> u32 {
+pub fn run(
+    out: &mut dyn Write,
+    store: &mut TableStore,
+    workspace: &mut DecisionWorkspace,
+    nv: &mut [u8],
+) -> u32 {
     let mut failures = 0u32;
     for (name, image) in [
         ("surrogate", SURROGATE),
@@ -166,6 +177,64 @@ pub fn run(out: &mut dyn Write, store: &mut TableStore, workspace: &mut Decision
             failures += u32::from(decision.statistics.is_none());
         }
     }
+    // The table storage: every active table written, then restored into
+    // an emptied store by a "reset"; the storage's bytes (their CRC) and
+    // the restored tables are the same on the target and the host.
+    let mut storage = RamStorage::new(nv, NV_PAGE_LEN);
+    for image in BENCH_IMAGES {
+        let Ok(header) = tables::decode_header(image) else {
+            continue;
+        };
+        let key = TableKey {
+            kind: header.kind,
+            table_id: header.meta.table_id,
+        };
+        match fsw_core::nv::persist(store, key, &mut storage) {
+            Ok(sequence) => {
+                let _ = writeln!(
+                    out,
+                    "nv persist {:?} {} sequence {sequence}",
+                    key.kind, key.table_id
+                );
+            }
+            Err(error) => {
+                failures += 1;
+                let _ = writeln!(out, "nv persist FAILED: {error}");
+            }
+        }
+    }
+    let _ = writeln!(
+        out,
+        "nv contents crc {:08x}",
+        tables::crc32(storage.contents())
+    );
+    *store = TableStore::new();
+    match fsw_core::nv::restore(store, &storage) {
+        Ok(report) => {
+            for (key, outcome) in report {
+                let _ = writeln!(
+                    out,
+                    "nv restore {:?} {}: {outcome:?}",
+                    key.kind, key.table_id
+                );
+            }
+        }
+        Err(error) => {
+            failures += 1;
+            let _ = writeln!(out, "nv restore FAILED: {error}");
+        }
+    }
+    // The restored tables decide as before: the centre of the box.
+    let mut centre = [0.0f32; 3];
+    if let Some(installed) = store.active_surrogate(DecisionPoint::Deployment) {
+        for (value, spec) in centre.iter_mut().zip(installed.table.inputs.iter()) {
+            *value = 0.5 * (spec.lo + spec.hi);
+        }
+    }
+    let decision = fsw_core::decide(store, workspace, DecisionPoint::Deployment, &centre);
+    let _ = write!(out, "after restore: ");
+    print_decision(out, &decision);
+    failures += u32::from(decision.statistics.is_none());
     let _ = writeln!(out, "checks done: {failures} failures");
     failures
 }

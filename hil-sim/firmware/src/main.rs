@@ -17,6 +17,8 @@ use fsw_core::store::TableStore;
 static mut STORE: TableStore = TableStore::new();
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
+/// The table storage of the checks (RAM standing in for flash).
+static mut NV: [u8; checks::NV_LEN] = [0; checks::NV_LEN];
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
@@ -45,8 +47,11 @@ fn main() -> ! {
     // SAFETY: as for the store.
     #[allow(static_mut_refs)]
     let workspace: &mut DecisionWorkspace = unsafe { &mut WORKSPACE };
+    // SAFETY: as for the store.
+    #[allow(static_mut_refs)]
+    let nv: &mut [u8] = unsafe { &mut NV };
     let failures = match hio::hstdout() {
-        Ok(stream) => checks::run(&mut HostOut(stream), store, workspace),
+        Ok(stream) => checks::run(&mut HostOut(stream), store, workspace, nv),
         Err(()) => 1,
     };
     debug::exit(if failures == 0 {

@@ -3,7 +3,9 @@
 //! 0x4000_4000, QEMU's first `-serial`). Every zero-terminated frame that
 //! arrives goes to `fsw_core::link::handle_frame` and its reply goes back;
 //! an over-long frame is answered with `FrameRejected(TooLong)` once its
-//! terminator arrives. It runs until QEMU stops; `hil-sim pil` drives it.
+//! terminator arrives. An activation is written to the table storage
+//! (`fsw_core::nv`, here in RAM) before it is acknowledged. It runs until
+//! QEMU stops; `hil-sim pil` drives it.
 
 #![no_std]
 #![no_main]
@@ -11,13 +13,24 @@
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use fsw_core::DecisionWorkspace;
-use fsw_core::link::{FrameError, MAX_FRAME_LEN, Telemetry, encode_frame, handle_frame};
+use fsw_core::link::{FrameError, MAX_FRAME_LEN, Telemetry, encode_frame, handle_frame_persisted};
+use fsw_core::nv::{NvLayout, RamStorage};
 use fsw_core::store::TableStore;
 
 /// The flight core's table store.
 static mut STORE: TableStore = TableStore::new();
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
+/// Page size of the table storage (a flash sector of the reference class).
+const NV_PAGE_LEN: usize = 2048;
+/// The tables' non-volatile storage (QEMU's mps2-an386 has no flash
+/// controller: its code memory is writable, and the budget profile puts
+/// this in the flash region's `.nv`; the default profile in RAM):
+/// activations are written here before they are acknowledged, and a boot
+/// restores from it.
+#[cfg_attr(feature = "budget", unsafe(link_section = ".nv"))]
+static mut NV: [u8; NvLayout::new(NV_PAGE_LEN).total_len()] =
+    [0; NvLayout::new(NV_PAGE_LEN).total_len()];
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
@@ -79,8 +92,13 @@ impl Uart {
 fn main() -> ! {
     // SAFETY: taken once, here; no interrupts, one thread.
     #[allow(static_mut_refs)]
-    let (store, workspace): (&mut TableStore, &mut DecisionWorkspace) =
-        unsafe { (&mut STORE, &mut WORKSPACE) };
+    let (store, workspace, nv): (&mut TableStore, &mut DecisionWorkspace, &mut [u8]) =
+        unsafe { (&mut STORE, &mut WORKSPACE, &mut NV) };
+    let mut storage = RamStorage::new(nv, NV_PAGE_LEN);
+    // What a reset finds (nothing at power-on in the emulator).
+    if fsw_core::nv::restore(store, &storage).is_err() {
+        hprintln!("the table storage is smaller than its layout");
+    }
     let uart = Uart::uart0();
     let mut frame = [0u8; MAX_FRAME_LEN];
     let mut reply = [0u8; MAX_FRAME_LEN];
@@ -109,7 +127,7 @@ fn main() -> ! {
                     if let Some(last) = body.last_mut() {
                         *last = 0;
                     }
-                    handle_frame(store, workspace, body, &mut reply)
+                    handle_frame_persisted(store, workspace, &mut storage, body, &mut reply)
                 }
                 None => encode_frame(&Telemetry::FrameRejected(FrameError::TooLong), &mut reply),
             }

@@ -10,7 +10,8 @@ fn main() -> std::process::ExitCode {
     let mut store = Box::new(fsw_core::store::TableStore::new());
     let mut text = String::new();
     let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
-    let failures = checks::run(&mut text, &mut store, &mut workspace);
+    let mut nv = vec![0u8; checks::NV_LEN];
+    let failures = checks::run(&mut text, &mut store, &mut workspace, &mut nv);
     print!("{text}");
     if failures == 0 {
         std::process::ExitCode::SUCCESS

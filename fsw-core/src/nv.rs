@@ -1,0 +1,550 @@
+//! Tables in non-volatile memory, safe against a power loss at any write.
+//!
+//! **Storage.** [`Storage`] is a page-erased, memory-mapped memory (NOR
+//! flash on board): reads are a slice, writes program bytes that were
+//! erased (bits go 1 → 0 only), erasing sets a page to 0xFF.
+//! [`RamStorage`] backs it with RAM (tests, emulators);
+//! [`SimulatedFlash`] adds flash rules and a power cut injected at any
+//! chosen write (program or erase), which leaves that write torn.
+//!
+//! **Layout** ([`NvLayout`]). Every table slot (kind, id) has two banks,
+//! each a whole number of pages large enough for a record header and the
+//! largest image of its kind. A record is a 24-byte header — magic
+//! `DTNV`, kind, table id, sequence number, image length, image CRC-32 and
+//! the CRC-32 of the header's first 20 bytes — followed by the image.
+//!
+//! **Writing** ([`persist`]): the bank that does not hold the slot's newest
+//! valid record is erased; the image is programmed after the header's
+//! place, in [`PROGRAM_LEN`]-byte pieces, each read back; the header is
+//! programmed last, with the next sequence number. Until the header's last
+//! byte is written the new record is not valid (its header CRC fails), and
+//! the old bank is never touched: a power loss at any write leaves the
+//! old table or the new one, never a mix.
+//!
+//! **Reading** ([`restore`], at boot): per slot, the valid records (magic,
+//! header CRC, length within the bank, image CRC), newest first (serial
+//! arithmetic on the sequence numbers), each validated in full by
+//! [`TableStore::load_active`]; the first that passes becomes active.
+
+use crate::store::{TableKey, TableStore, UplinkError};
+use postcard::experimental::max_size::MaxSize;
+use tables::{
+    HEADER_LEN, LimitsTable, SettleBoundaryTable, SurrogateTable, TRAILER_LEN, TableKind, slots,
+};
+
+/// Bytes of a record header.
+pub const RECORD_HEADER_LEN: usize = 24;
+/// Bytes programmed per write of an image.
+pub const PROGRAM_LEN: usize = 256;
+/// "DTNV", little-endian.
+const RECORD_MAGIC: u32 = u32::from_le_bytes(*b"DTNV");
+
+/// Why a storage operation failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum StorageError {
+    /// An address outside the storage.
+    #[error("an address outside the storage")]
+    OutOfRange,
+    /// Programming would need a 0 → 1 transition (the bytes were not
+    /// erased).
+    #[error("programming bytes that were not erased")]
+    NotErased,
+    /// The power failed during the write (nothing more is written).
+    #[error("power lost during a write")]
+    PowerLost,
+    /// The storage is smaller than the layout needs.
+    #[error("the storage holds {available} bytes, the layout needs {needed}")]
+    TooSmall {
+        /// Bytes the layout needs.
+        needed: u32,
+        /// Bytes the storage has.
+        available: u32,
+    },
+    /// Reading back differs from what was programmed.
+    #[error("the bytes read back differ from the bytes programmed")]
+    Verify,
+    /// The slot has no active table to persist, or dumping it failed.
+    #[error("no active table to persist: {0}")]
+    Source(UplinkError),
+}
+
+/// A page-erased, memory-mapped non-volatile memory.
+pub trait Storage {
+    /// Bytes per erase page.
+    fn page_len(&self) -> usize;
+    /// The whole memory (memory-mapped reads).
+    fn contents(&self) -> &[u8];
+    /// Program `data` at `offset`; the bytes must have been erased.
+    fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError>;
+    /// Erase page `page` (every byte 0xFF).
+    fn erase(&mut self, page: usize) -> Result<(), StorageError>;
+}
+
+/// Storage in RAM: programs any bytes (no flash rules), for tests and
+/// emulated targets.
+#[derive(Debug)]
+pub struct RamStorage<'a> {
+    bytes: &'a mut [u8],
+    page_len: usize,
+}
+
+impl<'a> RamStorage<'a> {
+    /// Storage over `bytes` with pages of `page_len` bytes.
+    pub fn new(bytes: &'a mut [u8], page_len: usize) -> RamStorage<'a> {
+        RamStorage {
+            bytes,
+            page_len: page_len.max(1),
+        }
+    }
+}
+
+impl Storage for RamStorage<'_> {
+    fn page_len(&self) -> usize {
+        self.page_len
+    }
+
+    fn contents(&self) -> &[u8] {
+        self.bytes
+    }
+
+    fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
+        let end = offset
+            .checked_add(data.len())
+            .ok_or(StorageError::OutOfRange)?;
+        let target = self
+            .bytes
+            .get_mut(offset..end)
+            .ok_or(StorageError::OutOfRange)?;
+        tables::copy_bytes(target, data);
+        Ok(())
+    }
+
+    fn erase(&mut self, page: usize) -> Result<(), StorageError> {
+        let start = page
+            .checked_mul(self.page_len)
+            .ok_or(StorageError::OutOfRange)?;
+        let end = start
+            .checked_add(self.page_len)
+            .ok_or(StorageError::OutOfRange)?;
+        self.bytes
+            .get_mut(start..end)
+            .ok_or(StorageError::OutOfRange)?
+            .iter_mut()
+            .for_each(|b| *b = 0xff);
+        Ok(())
+    }
+}
+
+/// Flash-like storage with an injected power cut: programming needs
+/// erased bytes, and the write number `cut_at` (0-based, programs and
+/// erases counted together) is torn — half of its bytes written — after
+/// which every write fails with [`StorageError::PowerLost`].
+#[derive(Debug)]
+pub struct SimulatedFlash<'a> {
+    bytes: &'a mut [u8],
+    page_len: usize,
+    cut_at: Option<u32>,
+    writes: u32,
+}
+
+impl<'a> SimulatedFlash<'a> {
+    /// Flash over `bytes` (as found: call [`Self::erase_all`] for a new
+    /// part) with pages of `page_len` bytes, losing power at write
+    /// `cut_at` if given.
+    pub fn new(bytes: &'a mut [u8], page_len: usize, cut_at: Option<u32>) -> SimulatedFlash<'a> {
+        SimulatedFlash {
+            bytes,
+            page_len: page_len.max(1),
+            cut_at,
+            writes: 0,
+        }
+    }
+
+    /// Every byte 0xFF (a new part; not counted as writes).
+    pub fn erase_all(&mut self) {
+        self.bytes.iter_mut().for_each(|b| *b = 0xff);
+    }
+
+    /// Writes attempted so far (the torn one included).
+    pub fn writes(&self) -> u32 {
+        self.writes
+    }
+
+    /// Count a write; `Ok(true)` when this one is torn.
+    fn count(&mut self) -> Result<bool, StorageError> {
+        let number = self.writes;
+        self.writes = self.writes.saturating_add(1);
+        match self.cut_at {
+            Some(cut) if number > cut => Err(StorageError::PowerLost),
+            Some(cut) => Ok(number == cut),
+            None => Ok(false),
+        }
+    }
+}
+
+impl Storage for SimulatedFlash<'_> {
+    fn page_len(&self) -> usize {
+        self.page_len
+    }
+
+    fn contents(&self) -> &[u8] {
+        self.bytes
+    }
+
+    fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
+        let end = offset
+            .checked_add(data.len())
+            .ok_or(StorageError::OutOfRange)?;
+        let torn = self.count()?;
+        let target = self
+            .bytes
+            .get_mut(offset..end)
+            .ok_or(StorageError::OutOfRange)?;
+        if target.iter().zip(data).any(|(&old, &new)| old & new != new) {
+            return Err(StorageError::NotErased);
+        }
+        let written = if torn { data.len() / 2 } else { data.len() };
+        for (old, &new) in target.iter_mut().zip(data).take(written) {
+            *old &= new;
+        }
+        if torn {
+            Err(StorageError::PowerLost)
+        } else {
+            Ok(())
+        }
+    }
+
+    fn erase(&mut self, page: usize) -> Result<(), StorageError> {
+        let start = page
+            .checked_mul(self.page_len)
+            .ok_or(StorageError::OutOfRange)?;
+        let end = start
+            .checked_add(self.page_len)
+            .ok_or(StorageError::OutOfRange)?;
+        let torn = self.count()?;
+        let target = self
+            .bytes
+            .get_mut(start..end)
+            .ok_or(StorageError::OutOfRange)?;
+        let erased = if torn { target.len() / 2 } else { target.len() };
+        target.iter_mut().take(erased).for_each(|b| *b = 0xff);
+        if torn {
+            Err(StorageError::PowerLost)
+        } else {
+            Ok(())
+        }
+    }
+}
+
+/// The largest image of a kind.
+const fn max_image_len(kind: TableKind) -> usize {
+    HEADER_LEN
+        + TRAILER_LEN
+        + match kind {
+            TableKind::Surrogate => SurrogateTable::<f32>::POSTCARD_MAX_SIZE,
+            TableKind::Limits => LimitsTable::POSTCARD_MAX_SIZE,
+            TableKind::SettleBoundary => SettleBoundaryTable::POSTCARD_MAX_SIZE,
+        }
+}
+
+/// Where each slot's two banks are, for a page size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NvLayout {
+    page_len: usize,
+}
+
+impl NvLayout {
+    /// The layout for pages of `page_len` bytes.
+    pub const fn new(page_len: usize) -> NvLayout {
+        NvLayout {
+            page_len: if page_len == 0 { 1 } else { page_len },
+        }
+    }
+
+    /// Bytes of one bank of a slot of `kind` (whole pages).
+    pub const fn bank_len(&self, kind: TableKind) -> usize {
+        (RECORD_HEADER_LEN + max_image_len(kind)).div_ceil(self.page_len) * self.page_len
+    }
+
+    /// Offset of bank `bank` (0 or 1) of slot `key`.
+    pub fn bank_offset(&self, key: TableKey, bank: usize) -> Option<usize> {
+        if !key.has_slot() || bank > 1 {
+            return None;
+        }
+        let mut offset = 0usize;
+        for kind in TableKind::ALL {
+            let bank_len = self.bank_len(kind);
+            if kind == key.kind {
+                return Some(offset + (usize::from(key.table_id) * 2 + bank) * bank_len);
+            }
+            offset += slots(kind) * 2 * bank_len;
+        }
+        None
+    }
+
+    /// Bytes the whole layout needs.
+    pub const fn total_len(&self) -> usize {
+        slots(TableKind::Surrogate) * 2 * self.bank_len(TableKind::Surrogate)
+            + slots(TableKind::Limits) * 2 * self.bank_len(TableKind::Limits)
+            + slots(TableKind::SettleBoundary) * 2 * self.bank_len(TableKind::SettleBoundary)
+    }
+
+    fn check(&self, storage: &dyn Storage) -> Result<(), StorageError> {
+        let available = storage.contents().len();
+        if available < self.total_len() || storage.page_len() != self.page_len {
+            return Err(StorageError::TooSmall {
+                needed: u32::try_from(self.total_len()).unwrap_or(u32::MAX),
+                available: u32::try_from(available).unwrap_or(u32::MAX),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Every slot key, in layout order.
+fn all_keys() -> impl Iterator<Item = TableKey> {
+    TableKind::ALL.into_iter().flat_map(|kind| {
+        (0..slots(kind)).map(move |id| TableKey {
+            kind,
+            table_id: u16::try_from(id).unwrap_or(u16::MAX),
+        })
+    })
+}
+
+/// A record header.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct RecordHeader {
+    key: TableKey,
+    sequence: u32,
+    image_len: u32,
+    image_crc: u32,
+}
+
+impl RecordHeader {
+    fn encode(&self) -> [u8; RECORD_HEADER_LEN] {
+        let mut bytes = [0u8; RECORD_HEADER_LEN];
+        let kind = self.key.kind as u8;
+        let fields: [[u8; 4]; 5] = [
+            RECORD_MAGIC.to_le_bytes(),
+            [kind, 0, 0, 0],
+            self.sequence.to_le_bytes(),
+            self.image_len.to_le_bytes(),
+            self.image_crc.to_le_bytes(),
+        ];
+        for (chunk, field) in bytes.chunks_exact_mut(4).zip(fields) {
+            tables::copy_bytes(chunk, &field);
+        }
+        let id = self.key.table_id.to_le_bytes();
+        if let Some(target) = bytes.get_mut(6..8) {
+            tables::copy_bytes(target, &id);
+        }
+        let crc = tables::crc32(bytes.get(..20).unwrap_or(&[])).to_le_bytes();
+        if let Some(target) = bytes.get_mut(20..24) {
+            tables::copy_bytes(target, &crc);
+        }
+        bytes
+    }
+
+    fn decode(bytes: &[u8]) -> Option<RecordHeader> {
+        let word = |at: usize| -> Option<u32> {
+            let mut raw = [0u8; 4];
+            tables::copy_bytes(&mut raw, bytes.get(at..at + 4)?);
+            Some(u32::from_le_bytes(raw))
+        };
+        if word(0)? != RECORD_MAGIC || word(20)? != tables::crc32(bytes.get(..20)?) {
+            return None;
+        }
+        let kind = TableKind::from_code(*bytes.get(4)?)?;
+        let table_id = u16::from_le_bytes([*bytes.get(6)?, *bytes.get(7)?]);
+        Some(RecordHeader {
+            key: TableKey { kind, table_id },
+            sequence: word(8)?,
+            image_len: word(12)?,
+            image_crc: word(16)?,
+        })
+    }
+}
+
+/// `a` is newer than `b` in serial-number arithmetic (RFC 1982).
+fn newer(a: u32, b: u32) -> bool {
+    a != b && a.wrapping_sub(b) < 1 << 31
+}
+
+/// The valid records of slot `key`: (bank, header), newest first.
+fn records(
+    layout: &NvLayout,
+    storage: &dyn Storage,
+    key: TableKey,
+) -> [Option<(usize, RecordHeader)>; 2] {
+    let contents = storage.contents();
+    let bank_len = layout.bank_len(key.kind);
+    let mut found = [None, None];
+    for (bank, slot) in found.iter_mut().enumerate() {
+        let Some(offset) = layout.bank_offset(key, bank) else {
+            continue;
+        };
+        let Some(header) = contents
+            .get(offset..offset + RECORD_HEADER_LEN)
+            .and_then(RecordHeader::decode)
+        else {
+            continue;
+        };
+        let image_start = offset + RECORD_HEADER_LEN;
+        let image_end = image_start.saturating_add(header.image_len as usize);
+        let valid = header.key == key
+            && RECORD_HEADER_LEN + header.image_len as usize <= bank_len
+            && contents
+                .get(image_start..image_end)
+                .is_some_and(|image| tables::crc32(image) == header.image_crc);
+        if valid {
+            *slot = Some((bank, header));
+        }
+    }
+    if let [Some((_, a)), Some((_, b))] = &found
+        && newer(b.sequence, a.sequence)
+    {
+        found.swap(0, 1);
+    }
+    if found[0].is_none() {
+        found.swap(0, 1);
+    }
+    found
+}
+
+/// Write the active table of slot `key` of `store` into `storage` as the
+/// slot's newest record (see the module docs); its sequence number.
+pub fn persist(
+    store: &TableStore,
+    key: TableKey,
+    storage: &mut dyn Storage,
+) -> Result<u32, StorageError> {
+    let layout = NvLayout::new(storage.page_len());
+    layout.check(storage)?;
+    let newest = records(&layout, storage, key)[0];
+    let (bank, sequence) = match newest {
+        Some((bank, header)) => (1 - bank, header.sequence.wrapping_add(1)),
+        None => (0, 1),
+    };
+    let offset = layout
+        .bank_offset(key, bank)
+        .ok_or(StorageError::Source(UplinkError::UnknownTable))?;
+    let bank_len = layout.bank_len(key.kind);
+    let page_len = storage.page_len();
+    for page in (offset / page_len)..((offset + bank_len) / page_len) {
+        storage.erase(page)?;
+    }
+    let image_start = offset + RECORD_HEADER_LEN;
+    let mut piece = [0u8; PROGRAM_LEN];
+    let mut written = 0usize;
+    let total = loop {
+        let chunk = store
+            .dump(key, u32::try_from(written).unwrap_or(u32::MAX), &mut piece)
+            .map_err(StorageError::Source)?;
+        let data = piece.get(..chunk.len as usize).unwrap_or(&[]);
+        let at = image_start + written;
+        storage.program(at, data)?;
+        if storage.contents().get(at..at + data.len()) != Some(data) {
+            return Err(StorageError::Verify);
+        }
+        written += data.len();
+        if written >= chunk.total as usize || data.is_empty() {
+            break chunk.total;
+        }
+    };
+    let image = storage
+        .contents()
+        .get(image_start..image_start + total as usize)
+        .ok_or(StorageError::OutOfRange)?;
+    let header = RecordHeader {
+        key,
+        sequence,
+        image_len: total,
+        image_crc: tables::crc32(image),
+    }
+    .encode();
+    storage.program(offset, &header)?;
+    if storage.contents().get(offset..offset + RECORD_HEADER_LEN) != Some(&header[..]) {
+        return Err(StorageError::Verify);
+    }
+    Ok(sequence)
+}
+
+/// What [`restore`] found in one slot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Restored {
+    /// No valid record.
+    Empty,
+    /// The record with this sequence number is active.
+    Loaded {
+        /// Its sequence number.
+        sequence: u32,
+        /// Valid-looking newer records that failed validation.
+        skipped: u8,
+    },
+    /// Records were found but none passed validation.
+    Rejected {
+        /// The last refusal.
+        error: UplinkError,
+    },
+}
+
+/// Load every slot's newest valid record from `storage` into `store`
+/// (boot); per slot, in layout order, what was found. A slot without a
+/// valid record is left as it was.
+pub fn restore(
+    store: &mut TableStore,
+    storage: &dyn Storage,
+) -> Result<[(TableKey, Restored); 7], StorageError> {
+    let layout = NvLayout::new(storage.page_len());
+    layout.check(storage)?;
+    let empty_key = TableKey {
+        kind: TableKind::Surrogate,
+        table_id: 0,
+    };
+    let mut report = [(empty_key, Restored::Empty); 7];
+    for (entry, key) in report.iter_mut().zip(all_keys()) {
+        let mut outcome = Restored::Empty;
+        let mut skipped = 0u8;
+        for (bank, header) in records(&layout, storage, key).into_iter().flatten() {
+            let Some(offset) = layout.bank_offset(key, bank) else {
+                continue;
+            };
+            let start = offset + RECORD_HEADER_LEN;
+            let image = storage
+                .contents()
+                .get(start..start + header.image_len as usize)
+                .unwrap_or(&[]);
+            // The image must name the slot its record is in (else loading
+            // it would fill another slot).
+            let names_slot = tables::decode_header(image)
+                .is_ok_and(|h| h.kind == key.kind && h.meta.table_id == key.table_id);
+            if !names_slot {
+                skipped += 1;
+                outcome = Restored::Rejected {
+                    error: UplinkError::HeaderMismatch,
+                };
+                continue;
+            }
+            match store.load_active(image) {
+                Ok(_) => {
+                    outcome = Restored::Loaded {
+                        sequence: header.sequence,
+                        skipped,
+                    };
+                    break;
+                }
+                Err(error) => {
+                    skipped += 1;
+                    outcome = Restored::Rejected { error };
+                }
+            }
+        }
+        *entry = (key, outcome);
+    }
+    Ok(report)
+}
+
+const _: () = assert!(
+    slots(TableKind::Surrogate) + slots(TableKind::Limits) + slots(TableKind::SettleBoundary) == 7
+);
