@@ -19,6 +19,7 @@ budget() {
     case "$1" in
         *evaluate*) echo "≤ 11,440 (2 × one FMA per term per output)" ;;
         *moments*) echo "—" ;;
+        *eigenvalue*) echo "—" ;;
         *deployment*) echo "≤ 1 M" ;;
         *braking*) echo "≤ 2 M" ;;
         *load_active*) echo "≤ 1 M" ;;

@@ -145,11 +145,15 @@ pub struct Decision {
     pub margins: Option<Margins>,
 }
 
-/// Largest eigenvalue of a symmetric 3×3 matrix (closed form, Smith 1961),
-/// or NaN if the matrix is not finite. The matrix is scaled by its largest
-/// entry first, so that the cubic terms cannot overflow, and the result is
-/// never below the largest diagonal entry (a lower bound of λ_max that the
-/// closed form can undershoot by rounding for near-degenerate spectra).
+/// Largest eigenvalue of a symmetric 3×3 matrix, or NaN if the matrix is
+/// not finite or the solver does not converge in 64 iterations (a
+/// `NUMERICAL_FAILURE`, never a zero footprint). nalgebra's symmetric
+/// eigen-solver (Householder tridiagonalisation, implicit QR with
+/// Wilkinson shifts) on the matrix scaled by its largest entry, so that no
+/// square can overflow; the result is never below the largest diagonal
+/// entry (a lower bound of λ_max). It replaced the closed form (Smith
+/// 1961), whose relative error reached 1,761 ε with two equal largest
+/// eigenvalues, against 7.6 ε (docs/decisions.md).
 pub fn largest_eigenvalue_symmetric3(a: [[f32; 3]; 3]) -> f32 {
     if a.iter().flatten().any(|v| !v.is_finite()) {
         return f32::NAN;
@@ -158,23 +162,15 @@ pub fn largest_eigenvalue_symmetric3(a: [[f32; 3]; 3]) -> f32 {
     if scale == 0.0 {
         return 0.0;
     }
-    let [[a00, a01, a02], [_, a11, a12], [_, _, a22]] = a.map(|row| row.map(|v| v / scale));
+    let scaled = a.map(|row| row.map(|v| v / scale));
+    let [[a00, a01, a02], [_, a11, a12], [_, _, a22]] = scaled;
     let diagonal_max = a00.max(a11).max(a22);
-    let off = a01 * a01 + a02 * a02 + a12 * a12;
-    if off == 0.0 {
-        return diagonal_max * scale;
+    // The upper triangle, mirrored: exactly symmetric.
+    let matrix = nalgebra::Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22);
+    match nalgebra::SymmetricEigen::try_new(matrix, f32::EPSILON, 64) {
+        Some(eigen) => eigen.eigenvalues.max().max(diagonal_max) * scale,
+        None => f32::NAN,
     }
-    let q = (a00 + a11 + a22) / 3.0;
-    let (b00, b11, b22) = (a00 - q, a11 - q, a22 - q);
-    let p = libm::sqrtf((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0);
-    if p.is_nan() || p <= 0.0 {
-        return q.max(diagonal_max) * scale;
-    }
-    let det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
-        + a02 * (a01 * a12 - b11 * a02);
-    let r = (det / (p * p * p) / 2.0).clamp(-1.0, 1.0);
-    let phi = libm::acosf(r) / 3.0;
-    (q + 2.0 * p * libm::cosf(phi)).max(diagonal_max) * scale
 }
 
 /// Take the decision at `point` for the navigated state `navigated` with

@@ -195,6 +195,23 @@ fn main() -> ! {
     } else {
         failures += 1;
     }
+    // The decision's 3×3 eigenvalue (nalgebra's symmetric eigen-solver),
+    // on a landing-position covariance (m²).
+    let covariance = [
+        [412.5f32, -37.25, 12.0],
+        [-37.25, 298.0, -5.5],
+        [12.0, -5.5, 7.75],
+    ];
+    let mut lambda = 0.0f32;
+    let t_eigen = measure(|| {
+        lambda =
+            fsw_core::decision::largest_eigenvalue_symmetric3(core::hint::black_box(covariance));
+    });
+    core::hint::black_box(lambda);
+    hprintln!(
+        "| largest eigenvalue of a 3×3 covariance (nalgebra, in decide) | {} |",
+        instructions(t_eigen)
+    );
     hprintln!("bench done: {} failures", failures);
     debug::exit(if failures == 0 {
         debug::EXIT_SUCCESS
