@@ -135,6 +135,13 @@ impl PilSummary {
         ] {
             text.push_str(&format!("| {what} | {value} |\n"));
         }
+        if self.identical_to_native == self.decisions && self.identical_to_sil < self.from_sil {
+            text.push_str(
+                "\nThe target agrees with this build's native flight core but not with the SIL \
+                 records: they were made by another build of the flight core. Re-run the SIL \
+                 campaign with this build.\n",
+            );
+        }
         if !self.mismatches.is_empty() {
             text.push_str(
                 "\n## Mismatches\n\n| case | against | target | reference |\n|---|---|---|---|\n",

@@ -37,6 +37,30 @@ pub trait TablePayload: Serialize + DeserializeOwned + Default {
         let _ = table_id;
         Ok(())
     }
+
+    /// Whether `payload` is exactly postcard's encoding of `self` (the
+    /// canonical-encoding check of [`decode_into`]). The default streams
+    /// postcard's encoding of `self` against the payload.
+    fn is_encoding_of_self(&self, payload: &[u8]) -> bool {
+        reproduces(self, payload)
+    }
+}
+
+/// Whether postcard's encoding of `value` is exactly `payload`.
+pub(crate) fn reproduces<T: Serialize + ?Sized>(value: &T, payload: &[u8]) -> bool {
+    let mut check = Sink::new(SinkMode::Compare {
+        reference: payload,
+        mismatch: false,
+    });
+    postcard::serialize_with_flavor(value, SinkRef(&mut check)).is_ok()
+        && check.position == payload.len()
+        && matches!(
+            check.mode,
+            SinkMode::Compare {
+                mismatch: false,
+                ..
+            }
+        )
 }
 
 /// Stream the image of `table` through `sink`: header, payload, CRC.
@@ -185,21 +209,7 @@ pub fn decode_into<T: TablePayload>(
     let table: &T = place;
     table.validate()?;
     table.check_slot(header.meta.table_id)?;
-    let mut check = Sink::new(SinkMode::Compare {
-        reference: payload,
-        mismatch: false,
-    });
-    postcard::serialize_with_flavor(table, SinkRef(&mut check))
-        .map_err(|_| TableError::SerializeFailed)?;
-    let reproduced = check.position == payload.len()
-        && matches!(
-            check.mode,
-            SinkMode::Compare {
-                mismatch: false,
-                ..
-            }
-        );
-    if !reproduced {
+    if !table.is_encoding_of_self(payload) {
         return Err(TableError::NonCanonicalPayload);
     }
     Ok(header)

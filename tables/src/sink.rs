@@ -33,7 +33,8 @@ pub(crate) enum SinkMode<'a> {
 pub(crate) struct Sink<'a> {
     /// Absolute position of the next byte.
     pub position: usize,
-    /// Running CRC over everything fed so far.
+    /// Running CRC over everything fed so far (kept by a window only: a
+    /// count is a length, a comparison's reference had its CRC checked).
     pub crc: Crc32Digest,
     /// What to do with the bytes.
     pub mode: SinkMode<'a>,
@@ -49,12 +50,15 @@ impl<'a> Sink<'a> {
         }
     }
 
-    /// Feed bytes (header, payload or trailer).
+    /// Feed bytes (header, payload or trailer). Only a window keeps the
+    /// CRC (the per-call update was a third of a 715-term table's load on
+    /// the Cortex-M4F).
     pub fn feed(&mut self, data: &[u8]) {
-        self.crc.update(data);
         match &mut self.mode {
+            // A count is only a length.
             SinkMode::Count => {}
             SinkMode::Window { out, window_start } => {
+                self.crc.update(data);
                 copy_window(out, *window_start, self.position, data);
             }
             SinkMode::Compare {
@@ -62,7 +66,10 @@ impl<'a> Sink<'a> {
                 mismatch,
             } => {
                 let end = self.position.saturating_add(data.len());
-                if reference.get(self.position..end) != Some(data) {
+                let same = reference
+                    .get(self.position..end)
+                    .is_some_and(|expected| expected.iter().zip(data).all(|(a, b)| a == b));
+                if !same {
                     *mismatch = true;
                 }
             }

@@ -187,9 +187,21 @@ pub struct SurrogateTable<S> {
     /// The outputs, m of them.
     pub outputs: Vec<OutputSpec<S>, MAX_OUTPUTS>,
     /// Multi-indices, terms × d, term-major.
+    #[serde(serialize_with = "serialize_byte_sequence")]
     pub multi_indices: Vec<u8, MULTI_INDEX_LEN>,
     /// Coefficients, terms × m, term-major.
     pub coefficients: Vec<S, COEFFICIENT_LEN>,
+}
+
+/// A byte vector as serde bytes: in postcard the same wire bytes as a
+/// sequence of `u8` (a varint length, then the raw bytes), written at once
+/// instead of one call per byte (a sixth of a 715-term table's load on the
+/// Cortex-M4F, whose canonical check re-serialises the table).
+fn serialize_byte_sequence<Z: serde::Serializer, B: AsRef<[u8]>>(
+    bytes: &B,
+    serializer: Z,
+) -> Result<Z::Ok, Z::Error> {
+    serializer.serialize_bytes(bytes.as_ref())
 }
 
 /// The leading fields of a surrogate payload, parsed before the rest to
@@ -473,8 +485,59 @@ pub fn is_canonical(multi_indices: &[u8], d: usize) -> bool {
     true
 }
 
+/// Every field of a surrogate but the coefficients' values, encoded as in
+/// the table (the coefficient count last): what postcard re-encodes in the
+/// canonical check, the coefficient bytes being compared directly.
+#[derive(Serialize)]
+struct SurrogateWithoutCoefficients<'a> {
+    n_inputs: u8,
+    n_outputs: u8,
+    n_terms: u16,
+    max_degree: u8,
+    inputs: &'a Vec<InputSpec<f32>, MAX_INPUTS>,
+    outputs: &'a Vec<OutputSpec<f32>, MAX_OUTPUTS>,
+    #[serde(serialize_with = "serialize_byte_sequence")]
+    multi_indices: &'a Vec<u8, MULTI_INDEX_LEN>,
+    /// A sequence's length is a varint `usize`; as a `u32` it has the same
+    /// bytes.
+    coefficient_count: u32,
+}
+
 impl TablePayload for SurrogateTable<f32> {
     const KIND: TableKind = TableKind::Surrogate;
+
+    /// The canonical check in two parts: postcard re-encodes every field up
+    /// to the coefficient count; the rest of the payload must then be the
+    /// coefficients' little-endian bytes exactly (how postcard writes an
+    /// f32), and nothing after them. Streaming 5,720 coefficients through
+    /// postcard was a third of a 715-term table's load on the Cortex-M4F.
+    fn is_encoding_of_self(&self, payload: &[u8]) -> bool {
+        let Ok(coefficient_count) = u32::try_from(self.coefficients.len()) else {
+            return false;
+        };
+        let Some(coefficient_bytes) = self.coefficients.len().checked_mul(4) else {
+            return false;
+        };
+        let Some(split) = payload.len().checked_sub(coefficient_bytes) else {
+            return false;
+        };
+        let (head, tail) = payload.split_at(split);
+        let prefix = SurrogateWithoutCoefficients {
+            n_inputs: self.n_inputs,
+            n_outputs: self.n_outputs,
+            n_terms: self.n_terms,
+            max_degree: self.max_degree,
+            inputs: &self.inputs,
+            outputs: &self.outputs,
+            multi_indices: &self.multi_indices,
+            coefficient_count,
+        };
+        crate::image::reproduces(&prefix, head)
+            && tail
+                .chunks_exact(4)
+                .zip(self.coefficients.iter())
+                .all(|(bytes, value)| bytes == value.to_le_bytes())
+    }
 
     fn check_declared_dimensions(payload: &[u8]) -> Result<(), TableError> {
         let (declared, _) = postcard::take_from_bytes::<DeclaredDimensions>(payload)
@@ -547,12 +610,19 @@ impl TablePayload for SurrogateTable<f32> {
         if count > COEFFICIENT_LEN {
             return Err(TableError::PayloadMalformed);
         }
+        // The coefficients' bytes at once, then one tight conversion loop
+        // (per-value reads and pushes were a third of a 715-term table's
+        // load on the Cortex-M4F).
+        let raw = reader.bytes(count.checked_mul(4).ok_or(TableError::PayloadMalformed)?)?;
         place.coefficients.clear();
-        for _ in 0..count {
-            place
-                .coefficients
-                .push(reader.f32()?)
-                .map_err(|_| TableError::PayloadMalformed)?;
+        place
+            .coefficients
+            .resize(count, 0.0)
+            .map_err(|_| TableError::PayloadMalformed)?;
+        for (value, bytes) in place.coefficients.iter_mut().zip(raw.chunks_exact(4)) {
+            let mut word = [0u8; 4];
+            crate::copy_bytes(&mut word, bytes);
+            *value = f32::from_le_bytes(word);
         }
         Ok(())
     }
