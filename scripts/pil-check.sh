@@ -7,10 +7,13 @@
 # checks that a corrupted upload is refused, then asks the firmware for
 # the decisions of the first --samples SIL samples (default 30: about 60
 # decisions) and the fault decisions; any decision that is not bit for bit
-# the SIL's and the native flight core's fails the run. Files in
-# out/pil-check/. Needs qemu-system-arm.
+# the SIL's and the native flight core's fails the run. The firmware's
+# defmt log (semihosting) is decoded with defmt-print and must hold every
+# decision. Files in out/pil-check/. Needs qemu-system-arm (and
+# defmt-print for the log).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+PATH="$PATH:${CARGO_HOME:-$HOME/.cargo}/bin"
 samples="${1:-30}"
 sil=out/sil-check
 if [ ! -f "$sil/sil/samples.jsonl" ]; then
@@ -22,4 +25,17 @@ cargo build --release --quiet -p hil-sim
 bin="${CARGO_TARGET_DIR:-target}/release"
 elf="${CARGO_TARGET_DIR:-hil-sim/firmware/target}/thumbv7em-none-eabihf/release/pil"
 "$bin/hil-sim" pil --tables "$sil/tables" --sil "$sil/sil" --samples "$samples" \
-    --qemu "$elf" --quiet --out out/pil-check
+    --qemu "$elf" --firmware-log out/pil-check/firmware.defmt --quiet --out out/pil-check
+# The firmware's defmt log, decoded: one line per decision it took.
+if command -v defmt-print > /dev/null; then
+    defmt-print -e "$elf" < out/pil-check/firmware.defmt > out/pil-check/firmware.log
+    logged=$(grep -c "INFO  decision" out/pil-check/firmware.log || true)
+    decisions=$(sed -n 's/.*"decisions": \([0-9]*\).*/\1/p' out/pil-check/pil.json)
+    if [ "$logged" != "$decisions" ]; then
+        echo "the firmware's defmt log has $logged decisions, the run $decisions" >&2
+        exit 1
+    fi
+    echo "firmware defmt log: $logged decisions logged (out/pil-check/firmware.log)"
+else
+    echo "defmt-print not installed: the firmware's log is left encoded in out/pil-check/firmware.defmt"
+fi

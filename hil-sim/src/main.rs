@@ -69,6 +69,11 @@ struct PilArgs {
     /// Wait for each reply (ms).
     #[arg(long, default_value_t = 5000)]
     timeout_ms: u64,
+    /// With --qemu: write the firmware's defmt log stream (QEMU's
+    /// semihosting output) to this file; decode it with `defmt-print -e ELF
+    /// < FILE`.
+    #[arg(long, value_name = "FILE", requires = "qemu")]
+    firmware_log: Option<PathBuf>,
     /// Output directory (default out/pil).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -296,7 +301,7 @@ struct Qemu {
 }
 
 impl Qemu {
-    fn start(firmware: &std::path::Path) -> Result<Qemu, String> {
+    fn start(firmware: &std::path::Path, log: Option<&std::path::Path>) -> Result<Qemu, String> {
         if !firmware.is_file() {
             return Err(format!(
                 "--qemu {}: no such firmware (build it: cd hil-sim/firmware && cargo build --release --bin pil)",
@@ -326,7 +331,12 @@ impl Qemu {
             ])
             .arg(firmware)
             .stdin(std::process::Stdio::null())
-            .stdout(std::process::Stdio::null())
+            .stdout(match log {
+                Some(path) => std::fs::File::create(path)
+                    .map_err(|e| format!("--firmware-log {}: {e}", path.display()))?
+                    .into(),
+                None => std::process::Stdio::null(),
+            })
             .spawn()
             .map_err(|e| format!("--qemu: starting qemu-system-arm: {e} (install it: apt-get install qemu-system-arm)"))?;
         Ok(Qemu { child, address })
@@ -398,7 +408,7 @@ fn pil(args: PilArgs) -> Result<bool, String> {
     let failed = |e: hil_sim::pil::PilError| e.to_string();
     let summary = match (&args.qemu, &args.tcp, &args.serial) {
         (Some(firmware), _, _) => {
-            let mut qemu = Qemu::start(firmware)?;
+            let mut qemu = Qemu::start(firmware, args.firmware_log.as_deref())?;
             let mut link = qemu.connect(timeout)?;
             log(&format!(
                 "pil: QEMU mps2-an386 running {}, UART at {}",

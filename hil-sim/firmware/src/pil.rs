@@ -11,9 +11,14 @@
 #![no_main]
 
 use cortex_m_rt::entry;
+// The defmt global logger: frames over semihosting to QEMU's standard
+// output, decoded on the host with `defmt-print -e ELF`.
 use cortex_m_semihosting::{debug, hprintln};
+use defmt_semihosting as _;
 use fsw_core::DecisionWorkspace;
-use fsw_core::link::{FrameError, MAX_FRAME_LEN, Telemetry, encode_frame, handle_frame_persisted};
+use fsw_core::link::{
+    FrameError, MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame, handle_frame_persisted,
+};
 use fsw_core::nv::{NvLayout, RamStorage};
 use fsw_core::store::TableStore;
 
@@ -88,6 +93,18 @@ impl Uart {
     }
 }
 
+/// One defmt line per reply: every decision in full, the rest by kind.
+fn log_reply(frame: &mut [u8]) {
+    match decode_frame::<Telemetry<'_>>(frame) {
+        Ok(Telemetry::Decision(decision)) => defmt::info!("decision {}", decision),
+        Ok(Telemetry::Nak(error)) => defmt::warn!("refused: {}", error),
+        Ok(Telemetry::FrameRejected(error)) => defmt::warn!("frame rejected: {}", error),
+        Ok(Telemetry::Committed(_)) => defmt::info!("table committed"),
+        Ok(_) => defmt::debug!("acknowledged"),
+        Err(error) => defmt::error!("reply does not decode: {}", error),
+    }
+}
+
 #[entry]
 fn main() -> ! {
     // SAFETY: taken once, here; no interrupts, one thread.
@@ -96,8 +113,18 @@ fn main() -> ! {
         unsafe { (&mut STORE, &mut WORKSPACE, &mut NV) };
     let mut storage = RamStorage::new(nv, NV_PAGE_LEN);
     // What a reset finds (nothing at power-on in the emulator).
-    if fsw_core::nv::restore(store, &storage).is_err() {
-        hprintln!("the table storage is smaller than its layout");
+    match fsw_core::nv::restore(store, &storage) {
+        Ok(report) => {
+            let active = report
+                .iter()
+                .filter(|(_, outcome)| matches!(outcome, fsw_core::nv::Restored::Loaded { .. }))
+                .count();
+            defmt::info!(
+                "boot: {=usize} tables restored from the table storage",
+                active
+            );
+        }
+        Err(error) => defmt::error!("boot: the table storage: {}", error),
     }
     let uart = Uart::uart0();
     let mut frame = [0u8; MAX_FRAME_LEN];
@@ -134,6 +161,7 @@ fn main() -> ! {
         };
         if let Ok(n) = answer {
             uart.send(reply.get(..n).unwrap_or(&[]));
+            log_reply(reply.get_mut(..n).unwrap_or(&mut []));
         }
         len = 0;
         overflow = false;
