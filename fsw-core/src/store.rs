@@ -588,8 +588,12 @@ impl TableStore {
             len: u32_of(len),
             capacity: u32_of(MAX_IMAGE_LEN),
         })?;
-        let header = tables::decode_header(image).map_err(UplinkError::Rejected)?;
+        // Routed by the unchecked header; staging checks everything, the
+        // CRC once. A refusal here reports what a full header check would
+        // (a CRC error before a mismatch).
+        let header = tables::read_header(image).map_err(UplinkError::Rejected)?;
         if header.kind != key.kind || header.meta.table_id != key.table_id {
+            tables::decode_header(image).map_err(UplinkError::Rejected)?;
             return Err(UplinkError::HeaderMismatch);
         }
         self.slots
@@ -663,12 +667,13 @@ impl TableStore {
         if self.state != UplinkState::Idle {
             return Err(UplinkError::UploadInProgress);
         }
-        let header = tables::decode_header(image).map_err(UplinkError::Rejected)?;
+        let header = tables::read_header(image).map_err(UplinkError::Rejected)?;
         let key = TableKey {
             kind: header.kind,
             table_id: header.meta.table_id,
         };
         if !key.has_slot() {
+            tables::decode_header(image).map_err(UplinkError::Rejected)?;
             return Err(UplinkError::UnknownTable);
         }
         let destination =

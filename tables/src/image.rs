@@ -148,6 +148,24 @@ pub fn encode_window<T: TablePayload>(
 /// bytes, declared length, CRC) and return its header. The payload is not
 /// parsed; [`decode`] does that.
 pub fn decode_header(bytes: &[u8]) -> Result<TableHeader, TableError> {
+    let header = read_header(bytes)?;
+    let crc_at = bytes.len() - TRAILER_LEN;
+    let (covered, trailer) = bytes.split_at(crc_at);
+    let mut stored = [0u8; TRAILER_LEN];
+    crate::copy_bytes(&mut stored, trailer);
+    let stored = u32::from_le_bytes(stored);
+    let computed = crate::crc32::crc32(covered);
+    if stored != computed {
+        return Err(TableError::CrcMismatch { stored, computed });
+    }
+    Ok(header)
+}
+
+/// The framing checks of [`decode_header`] without the CRC: for routing an
+/// image to its slot before [`decode_into`] checks all of it (the CRC of a
+/// 30 KB image is 200,000 instructions on a Cortex-M4F; computed once).
+/// Nothing read here may be trusted before that.
+pub fn read_header(bytes: &[u8]) -> Result<TableHeader, TableError> {
     if bytes.len() < HEADER_LEN + TRAILER_LEN {
         return Err(TableError::TooShort {
             len: saturating_u32(bytes.len()),
@@ -160,15 +178,6 @@ pub fn decode_header(bytes: &[u8]) -> Result<TableHeader, TableError> {
             declared_payload: header.payload_len,
             actual_payload: saturating_u32(actual_payload),
         });
-    }
-    let crc_at = bytes.len() - TRAILER_LEN;
-    let (covered, trailer) = bytes.split_at(crc_at);
-    let mut stored = [0u8; TRAILER_LEN];
-    crate::copy_bytes(&mut stored, trailer);
-    let stored = u32::from_le_bytes(stored);
-    let computed = crate::crc32::crc32(covered);
-    if stored != computed {
-        return Err(TableError::CrcMismatch { stored, computed });
     }
     Ok(header)
 }

@@ -80,6 +80,7 @@ pub use crate::header::{
 pub use crate::ids::{DecisionPoint, slots};
 pub use crate::image::{
     TablePayload, decode, decode_header, decode_into, encode, encode_window, encoded_len,
+    read_header,
 };
 pub use crate::limits::LimitsTable;
 pub use crate::settle::{SettleBoundaryTable, SurfaceModel};

@@ -426,21 +426,28 @@ impl<S: TableScalar> SurrogateTable<S> {
                 });
             }
         }
-        for (term, row) in (0u16..).zip(self.coefficients.chunks_exact(m)) {
-            for (output, value) in (0u8..).zip(row.iter()) {
-                if !value.finite() {
-                    return Err(TableError::NonFinite {
-                        field: Field::Coefficient { term, output },
-                    });
+        // One flat pass each for the common case (every value good); the
+        // per-term passes only to name the culprit.
+        if !self.coefficients.iter().all(|value| value.finite()) {
+            for (term, row) in (0u16..).zip(self.coefficients.chunks_exact(m)) {
+                for (output, value) in (0u8..).zip(row.iter()) {
+                    if !value.finite() {
+                        return Err(TableError::NonFinite {
+                            field: Field::Coefficient { term, output },
+                        });
+                    }
                 }
             }
         }
-        for (term, index) in (0u16..).zip(self.multi_indices.chunks_exact(d)) {
-            if let Some(input) = index.iter().position(|&k| k > self.max_degree) {
-                return Err(TableError::IndexBeyondDegree {
-                    term,
-                    input: u8::try_from(input).unwrap_or(u8::MAX),
-                });
+        let max_degree = self.max_degree;
+        if self.multi_indices.iter().any(|&k| k > max_degree) {
+            for (term, index) in (0u16..).zip(self.multi_indices.chunks_exact(d)) {
+                if let Some(input) = index.iter().position(|&k| k > max_degree) {
+                    return Err(TableError::IndexBeyondDegree {
+                        term,
+                        input: u8::try_from(input).unwrap_or(u8::MAX),
+                    });
+                }
             }
         }
         // Terms in canonical order — strictly increasing by total degree,
