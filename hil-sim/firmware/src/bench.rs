@@ -212,6 +212,62 @@ fn main() -> ! {
         "| largest eigenvalue of a 3×3 covariance (nalgebra, in decide) | {} |",
         instructions(t_eigen)
     );
+    // The transcendental functions of a decision, libm against micromath
+    // (the design card's fast-math candidate), 256 calls each over the
+    // decision's argument ranges; the worst relative error against libm.
+    {
+        use micromath::F32Ext;
+        let arguments: [f32; 256] = core::array::from_fn(|i| (i as f32 + 0.5) / 256.0);
+        type Pair = (&'static str, fn(f32) -> f32, fn(f32) -> f32);
+        let pairs: [Pair; 4] = [
+            (
+                "sqrt (x in 0..100)",
+                |x| libm::sqrtf(100.0 * x),
+                |x| (100.0 * x).sqrt(),
+            ),
+            ("ln (x in 0..1)", |x| libm::logf(x), |x| x.ln()),
+            (
+                "exp (−4.5 x², x in 0..1)",
+                |x| libm::expf(-4.5 * x * x),
+                |x| (-4.5 * x * x).exp(),
+            ),
+            (
+                "cos (π x)",
+                |x| libm::cosf(core::f32::consts::PI * x),
+                |x| (core::f32::consts::PI * x).cos(),
+            ),
+        ];
+        for (name, reference, fast) in pairs {
+            let mut sum = 0.0f32;
+            let t_libm = measure(|| {
+                for &x in core::hint::black_box(&arguments) {
+                    sum += reference(x);
+                }
+            });
+            let t_fast = measure(|| {
+                for &x in core::hint::black_box(&arguments) {
+                    sum += fast(x);
+                }
+            });
+            core::hint::black_box(sum);
+            let worst = arguments.iter().fold(0.0f32, |w, &x| {
+                let exact = reference(x);
+                let scale = if exact.abs() > 1e-3 {
+                    exact.abs()
+                } else {
+                    1e-3
+                };
+                w.max((fast(x) - exact).abs() / scale)
+            });
+            hprintln!(
+                "math {}: libm {} micromath {} instructions per call, worst relative error {}",
+                name,
+                instructions(t_libm) / 256,
+                instructions(t_fast) / 256,
+                worst
+            );
+        }
+    }
     hprintln!("bench done: {} failures", failures);
     debug::exit(if failures == 0 {
         debug::EXIT_SUCCESS
