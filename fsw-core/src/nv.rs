@@ -81,6 +81,18 @@ pub trait Storage {
     fn erase(&mut self, page: usize) -> Result<(), StorageError>;
 }
 
+/// The bytes `[offset, offset + len)` of `bytes`, if inside.
+fn span(bytes: &mut [u8], offset: usize, len: usize) -> Result<&mut [u8], StorageError> {
+    let end = offset.checked_add(len).ok_or(StorageError::OutOfRange)?;
+    bytes.get_mut(offset..end).ok_or(StorageError::OutOfRange)
+}
+
+/// The bytes of page `page`, if inside.
+fn page_span(bytes: &mut [u8], page: usize, page_len: usize) -> Result<&mut [u8], StorageError> {
+    let start = page.checked_mul(page_len).ok_or(StorageError::OutOfRange)?;
+    span(bytes, start, page_len)
+}
+
 /// Storage in RAM: programs any bytes (no flash rules), for tests and
 /// emulated targets.
 #[derive(Debug)]
@@ -109,27 +121,12 @@ impl Storage for RamStorage<'_> {
     }
 
     fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
-        let end = offset
-            .checked_add(data.len())
-            .ok_or(StorageError::OutOfRange)?;
-        let target = self
-            .bytes
-            .get_mut(offset..end)
-            .ok_or(StorageError::OutOfRange)?;
-        tables::copy_bytes(target, data);
+        tables::copy_bytes(span(self.bytes, offset, data.len())?, data);
         Ok(())
     }
 
     fn erase(&mut self, page: usize) -> Result<(), StorageError> {
-        let start = page
-            .checked_mul(self.page_len)
-            .ok_or(StorageError::OutOfRange)?;
-        let end = start
-            .checked_add(self.page_len)
-            .ok_or(StorageError::OutOfRange)?;
-        self.bytes
-            .get_mut(start..end)
-            .ok_or(StorageError::OutOfRange)?
+        page_span(self.bytes, page, self.page_len)?
             .iter_mut()
             .for_each(|b| *b = 0xff);
         Ok(())
@@ -193,14 +190,8 @@ impl Storage for SimulatedFlash<'_> {
     }
 
     fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
-        let end = offset
-            .checked_add(data.len())
-            .ok_or(StorageError::OutOfRange)?;
         let torn = self.count()?;
-        let target = self
-            .bytes
-            .get_mut(offset..end)
-            .ok_or(StorageError::OutOfRange)?;
+        let target = span(self.bytes, offset, data.len())?;
         if target.iter().zip(data).any(|(&old, &new)| old & new != new) {
             return Err(StorageError::NotErased);
         }
@@ -216,17 +207,8 @@ impl Storage for SimulatedFlash<'_> {
     }
 
     fn erase(&mut self, page: usize) -> Result<(), StorageError> {
-        let start = page
-            .checked_mul(self.page_len)
-            .ok_or(StorageError::OutOfRange)?;
-        let end = start
-            .checked_add(self.page_len)
-            .ok_or(StorageError::OutOfRange)?;
         let torn = self.count()?;
-        let target = self
-            .bytes
-            .get_mut(start..end)
-            .ok_or(StorageError::OutOfRange)?;
+        let target = page_span(self.bytes, page, self.page_len)?;
         let erased = if torn { target.len() / 2 } else { target.len() };
         target.iter_mut().take(erased).for_each(|b| *b = 0xff);
         if torn {

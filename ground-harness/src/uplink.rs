@@ -165,6 +165,17 @@ pub fn serial_link(
     Ok(StreamLink::new(port))
 }
 
+/// A link chosen at run time (TCP, serial, in memory).
+impl<L: FrameLink + ?Sized> FrameLink for Box<L> {
+    fn send_frame(&mut self, frame: &[u8]) -> Result<(), UplinkError> {
+        (**self).send_frame(frame)
+    }
+
+    fn receive_frame(&mut self, timeout: Duration) -> Result<Option<Vec<u8>>, UplinkError> {
+        (**self).receive_frame(timeout)
+    }
+}
+
 impl<S: TimedStream> FrameLink for StreamLink<S> {
     fn send_frame(&mut self, frame: &[u8]) -> Result<(), UplinkError> {
         self.stream.write_all(frame)?;

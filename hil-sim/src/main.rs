@@ -405,61 +405,46 @@ fn pil(args: PilArgs) -> Result<bool, String> {
         }
     };
     let timeout = settings.timeout;
-    let failed = |e: hil_sim::pil::PilError| e.to_string();
-    let summary = match (&args.qemu, &args.tcp, &args.serial) {
-        (Some(firmware), _, _) => {
-            let mut qemu = Qemu::start(firmware, args.firmware_log.as_deref())?;
-            let mut link = qemu.connect(timeout)?;
-            log(&format!(
-                "pil: QEMU mps2-an386 running {}, UART at {}",
-                firmware.display(),
-                qemu.address
-            ));
-            hil_sim::pil::run(
-                &mut link,
-                settings,
-                &tables,
-                &native,
-                &records,
-                args.samples,
-                &mut log,
-            )
-            .map_err(failed)?
-        }
-        (None, Some(address), _) => {
-            let mut link = ground_harness::uplink::tcp_link(address, timeout)
-                .map_err(|e| format!("--tcp {address}: {e}"))?;
-            hil_sim::pil::run(
-                &mut link,
-                settings,
-                &tables,
-                &native,
-                &records,
-                args.samples,
-                &mut log,
-            )
-            .map_err(failed)?
-        }
-        (None, None, Some(device)) => {
-            let mut link = ground_harness::uplink::serial_link(device, args.baud)
-                .map_err(|e| format!("--serial {device}: {e}"))?;
-            hil_sim::pil::run(
-                &mut link,
-                settings,
-                &tables,
-                &native,
-                &records,
-                args.samples,
-                &mut log,
-            )
-            .map_err(failed)?
-        }
-        (None, None, None) => {
-            return Err(
-                "the flight core: give --qemu ELF, --tcp HOST:PORT or --serial DEVICE".into(),
-            );
-        }
-    };
+    // QEMU (if started) lives until the run is over.
+    let mut qemu = None;
+    let mut link: Box<dyn ground_harness::uplink::FrameLink> =
+        match (&args.qemu, &args.tcp, &args.serial) {
+            (Some(firmware), _, _) => {
+                let started = qemu.insert(Qemu::start(firmware, args.firmware_log.as_deref())?);
+                let link = started.connect(timeout)?;
+                log(&format!(
+                    "pil: QEMU mps2-an386 running {}, UART at {}",
+                    firmware.display(),
+                    started.address
+                ));
+                Box::new(link)
+            }
+            (None, Some(address), _) => Box::new(
+                ground_harness::uplink::tcp_link(address, timeout)
+                    .map_err(|e| format!("--tcp {address}: {e}"))?,
+            ),
+            (None, None, Some(device)) => Box::new(
+                ground_harness::uplink::serial_link(device, args.baud)
+                    .map_err(|e| format!("--serial {device}: {e}"))?,
+            ),
+            (None, None, None) => {
+                return Err(
+                    "the flight core: give --qemu ELF, --tcp HOST:PORT or --serial DEVICE".into(),
+                );
+            }
+        };
+    let summary = hil_sim::pil::run(
+        &mut link,
+        settings,
+        &tables,
+        &native,
+        &records,
+        args.samples,
+        &mut log,
+    )
+    .map_err(|e| e.to_string())?;
+    drop(link);
+    drop(qemu);
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/pil"));
     std::fs::create_dir_all(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
     let text = |e: hil_sim::sil::SilError| e.to_string();
