@@ -332,9 +332,15 @@ impl Qemu {
             .arg(firmware)
             .stdin(std::process::Stdio::null())
             .stdout(match log {
-                Some(path) => std::fs::File::create(path)
-                    .map_err(|e| format!("--firmware-log {}: {e}", path.display()))?
-                    .into(),
+                Some(path) => {
+                    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+                        std::fs::create_dir_all(parent)
+                            .map_err(|e| format!("--firmware-log {}: {e}", path.display()))?;
+                    }
+                    std::fs::File::create(path)
+                        .map_err(|e| format!("--firmware-log {}: {e}", path.display()))?
+                        .into()
+                }
                 None => std::process::Stdio::null(),
             })
             .spawn()
