@@ -347,3 +347,56 @@ fn an_expansion_over_the_capacity_is_refused_never_truncated() {
     assert!(decision.statistics.is_some(), "{decision:?}");
     assert_eq!(workspace.n_terms(), 120);
 }
+
+/// Edge cases of the conditioning: every input navigated (one conditioned
+/// term, no uncertainty: a zero covariance), every input uncertain, and
+/// a constant table (degree 0); each agrees with the oracle.
+#[test]
+fn all_navigated_all_uncertain_and_constant_tables_condition_correctly() {
+    let mut rng = SplitMix64::new(23);
+    let mut workspace = Box::new(DecisionWorkspace::new());
+    for (navigated, uncertain, degree) in [(3, 0, 3), (0, 3, 3), (2, 2, 0)] {
+        let table = random_table(&mut rng, navigated, uncertain, degree, &[Measure::Uniform]);
+        let t: Vec<f32> = (0..navigated)
+            .map(|_| rng.range(-1.0, 1.0) as f32)
+            .collect();
+        let (mean, covariance, oracle_mean, oracle_covariance) = both(&mut workspace, &table, &t);
+        for o in 0..5 {
+            let scale = coefficient_sum(&table, o).max(1e-30);
+            assert!((f64::from(mean[o]) - oracle_mean[o]).abs() < 8.0 * 1.2e-7 * scale);
+        }
+        for a in 0..3 {
+            for b in 0..3 {
+                let scale = (coefficient_sum(&table, a) * coefficient_sum(&table, b)).max(1e-30);
+                assert!(
+                    (f64::from(covariance[a][b]) - oracle_covariance[a][b]).abs()
+                        < 8.0 * 1.2e-7 * scale
+                );
+                if uncertain == 0 || degree == 0 {
+                    assert_eq!(
+                        covariance[a][b], 0.0,
+                        "{navigated}+{uncertain} deg {degree}"
+                    );
+                }
+            }
+        }
+        if uncertain == 0 || degree == 0 {
+            assert_eq!(workspace.n_terms(), 1);
+        }
+        let mut limits = decision_limits();
+        limits.sample_count = 64;
+        let decision = decide_with_tables(
+            &mut workspace,
+            DecisionPoint::Deployment,
+            &table,
+            &limits,
+            &flat_settle_boundary(0.055),
+            &table.inputs[..navigated]
+                .iter()
+                .map(|s| 0.5 * (s.lo + s.hi))
+                .collect::<Vec<_>>(),
+        );
+        assert!(decision.statistics.is_some(), "{decision:?}");
+        assert!(!decision.reasons.contains(Reasons::NUMERICAL_FAILURE));
+    }
+}
