@@ -428,37 +428,25 @@ impl DecisionWorkspace {
         Ok(())
     }
 
-    /// Fill the basis row of each uncertain input with `row_of(position)`
-    /// and form every term's product of its row entries.
-    fn products(&mut self) {
-        let terms = self.terms;
-        let values = &mut self.values;
-        if let Some(one) = values.get_mut(ONE_SLOT) {
-            *one = 1.0;
-        }
-        for (term, entry) in self.plan.iter().enumerate().take(terms) {
-            let (parent, slot) = (usize::from(entry.parent), usize::from(entry.slot));
-            // Masked indices into a power-of-two array: no bounds checks.
-            let product = values.get(parent & VALUES_MASK).copied().unwrap_or(0.0)
-                * values.get(slot & VALUES_MASK).copied().unwrap_or(0.0);
-            if let Some(value) = values.get_mut(term & VALUES_MASK) {
-                *value = product;
-            }
-        }
-    }
-
     /// Means and landing-position covariance (see the module docs).
     pub fn moments(&mut self) -> Result<ConditionedMoments, ConditionError> {
         let p = self.max_degree;
-        // Means: basis rows = 1-D moments E[T_a], a ≤ p.
+        // 1-D moments E[T_n], n ≤ 2p (what the Gram matrices need), computed
+        // once per run of equal measures and shared by both passes.
         let mut moments_1d = [0.0f32; MOMENTS_LEN];
-        let mut cached: Option<Measure> = None;
+        let moments_len = (2 * p + 1).min(MOMENTS_LEN);
+        let mut moments_of: Option<Measure> = None;
+        let mut fill = |measure: Measure, moments_1d: &mut [f32; MOMENTS_LEN]| {
+            if moments_of != Some(measure) {
+                let prefix = moments_1d.get_mut(..moments_len).unwrap_or(&mut []);
+                chebyshev_moments_prefix(Marginal::Measure(measure), prefix);
+                moments_of = Some(measure);
+            }
+        };
+        // Means: basis rows = 1-D moments E[T_a], a ≤ p.
         for position in 0..self.n_uncertain {
             let measure = self.measure(position).ok_or(ConditionError::Mismatch)?;
-            if cached != Some(measure) {
-                chebyshev_moments_prefix(Marginal::Measure(measure), &mut moments_1d);
-                cached = Some(measure);
-            }
+            fill(measure, &mut moments_1d);
             let base = BASIS_BASE + position * BASIS_ROW;
             for (a, &mu) in moments_1d.iter().enumerate().take(p + 1) {
                 if let Some(value) = self.values.get_mut(base + a) {
@@ -466,7 +454,8 @@ impl DecisionWorkspace {
                 }
             }
         }
-        self.products();
+        // Every term's product of its rows' entries (the sums are unused).
+        let _ = sample_sum(self.plan.get(..self.terms).unwrap_or(&[]), &mut self.values);
         let mut mean = [0.0f32; DECISION_OUTPUTS];
         for (row, &g) in self
             .coefficients
@@ -481,14 +470,14 @@ impl DecisionWorkspace {
         // Covariance: convert the position columns (no longer needed in
         // the Chebyshev basis) to the orthonormal bases, one input at a
         // time, in place.
-        let mut cached: Option<Measure> = None;
+        let mut factor_of: Option<Measure> = None;
         let mut factor = [0.0f32; TRIANGLE_LEN];
         for position in 0..self.n_uncertain {
             let measure = self.measure(position).ok_or(ConditionError::Mismatch)?;
-            if cached != Some(measure) {
-                chebyshev_moments_prefix(Marginal::Measure(measure), &mut moments_1d);
+            if factor_of != Some(measure) {
+                fill(measure, &mut moments_1d);
                 cholesky_of_gram(&moments_1d, p, &mut factor)?;
-                cached = Some(measure);
+                factor_of = Some(measure);
             }
             self.convert_along(position, &factor);
         }

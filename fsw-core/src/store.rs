@@ -588,19 +588,7 @@ impl TableStore {
             len: u32_of(len),
             capacity: u32_of(MAX_IMAGE_LEN),
         })?;
-        // Routed by the unchecked header; staging checks everything, the
-        // CRC once. A refusal here reports what a full header check would
-        // (a CRC error before a mismatch).
-        let header = tables::read_header(image).map_err(UplinkError::Rejected)?;
-        if header.kind != key.kind || header.meta.table_id != key.table_id {
-            tables::decode_header(image).map_err(UplinkError::Rejected)?;
-            return Err(UplinkError::HeaderMismatch);
-        }
-        self.slots
-            .get_mut(key)
-            .ok_or(UplinkError::UnknownTable)?
-            .stage(image)?;
-        Ok(header)
+        stage_image(&mut self.slots, key, image)
     }
 
     /// Make the committed table of slot `key` active. The previously active
@@ -676,15 +664,14 @@ impl TableStore {
             tables::decode_header(image).map_err(UplinkError::Rejected)?;
             return Err(UplinkError::UnknownTable);
         }
-        let destination =
-            self.assembly
-                .get_mut(..image.len())
-                .ok_or(UplinkError::ImageTooLarge {
-                    len: u32_of(image.len()),
-                    capacity: u32_of(MAX_IMAGE_LEN),
-                })?;
-        tables::copy_bytes(destination, image);
-        let header = self.install_staging(key, image.len())?;
+        if image.len() > MAX_IMAGE_LEN {
+            return Err(UplinkError::ImageTooLarge {
+                len: u32_of(image.len()),
+                capacity: u32_of(MAX_IMAGE_LEN),
+            });
+        }
+        // Staged straight from the image (no copy into the assembly buffer).
+        let header = stage_image(&mut self.slots, key, image)?;
         self.state = UplinkState::Committed { key, header };
         self.activate(key)?;
         Ok(header)
@@ -705,6 +692,23 @@ impl TableStore {
             .ok_or(UplinkError::UnknownTable)?
             .dump(offset, out)
     }
+}
+
+/// Decode `image` as a table for `key` into the slot's staging buffer.
+/// Routed by the unchecked header; staging checks everything, the CRC
+/// once. A refusal here reports what a full header check would (a CRC
+/// error before a mismatch).
+fn stage_image(slots: &mut Slots, key: TableKey, image: &[u8]) -> Result<TableHeader, UplinkError> {
+    let header = tables::read_header(image).map_err(UplinkError::Rejected)?;
+    if header.kind != key.kind || header.meta.table_id != key.table_id {
+        tables::decode_header(image).map_err(UplinkError::Rejected)?;
+        return Err(UplinkError::HeaderMismatch);
+    }
+    slots
+        .get_mut(key)
+        .ok_or(UplinkError::UnknownTable)?
+        .stage(image)?;
+    Ok(header)
 }
 
 fn dump_installed<T: TablePayload>(
