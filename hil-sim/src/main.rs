@@ -396,6 +396,25 @@ fn pil(args: PilArgs) -> Result<bool, String> {
     if records.is_empty() {
         return Err(format!("--sil {}: no samples", records_path.display()));
     }
+    // A campaign of other tables would only show as mismatches: refuse it
+    // by its spec's table digests.
+    let spec_path = records_path.with_file_name(campaign::SPEC_FILE);
+    if let Ok(text) = std::fs::read_to_string(&spec_path) {
+        let spec: Spec = serde_json::from_str(&text)
+            .map_err(|e| format!("--sil {}: {e}", spec_path.display()))?;
+        let digests: Vec<String> = tables
+            .images
+            .iter()
+            .map(|(_, image)| hex(&Sha256::digest(image)))
+            .collect();
+        if spec.tables != digests {
+            return Err(format!(
+                "--sil {}: that campaign ran on other tables than --tables {}",
+                records_path.display(),
+                args.tables.display()
+            ));
+        }
+    }
     // The native reference: the same images, through the same frames.
     let native = tables
         .upload(LinkFaults::default(), 1)
