@@ -160,8 +160,14 @@ fn main() -> ! {
             }
         };
         if let Ok(n) = answer {
+            // Logged before it is sent, so that the log is complete when the
+            // ground has the reply (decoding works in place: on a copy).
+            let mut copy = [0u8; MAX_FRAME_LEN];
+            if let (Some(target), Some(source)) = (copy.get_mut(..n), reply.get(..n)) {
+                target.copy_from_slice(source);
+                log_reply(target);
+            }
             uart.send(reply.get(..n).unwrap_or(&[]));
-            log_reply(reply.get_mut(..n).unwrap_or(&mut []));
         }
         len = 0;
         overflow = false;
