@@ -18,6 +18,7 @@ pub mod propagation;
 pub mod results_file;
 pub mod rocks;
 pub mod scenario;
+pub mod shard;
 pub mod uncertainty;
 pub mod units;
 pub mod uplink;

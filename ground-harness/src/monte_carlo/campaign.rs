@@ -351,20 +351,44 @@ impl Campaign {
         mode: WriteMode,
         on_progress: &(dyn Fn(CampaignProgress) + Sync),
     ) -> Result<CampaignRun, MonteCarloError> {
+        self.run_incremental_range(directory, mode, 0..self.spec.samples, on_progress)
+    }
+
+    /// [`Self::run_incremental`] for the samples `indices` only (a shard,
+    /// see [`crate::shard`]): `samples.csv` holds the rows of `indices`,
+    /// from its first; a resumed file must start there. The progress
+    /// counts are those of `indices`.
+    pub fn run_incremental_range(
+        &self,
+        directory: &Path,
+        mode: WriteMode,
+        indices: Range<u64>,
+        on_progress: &(dyn Fn(CampaignProgress) + Sync),
+    ) -> Result<CampaignRun, MonteCarloError> {
+        if indices.start > indices.end || indices.end > self.spec.samples {
+            return Err(MonteCarloError::InvalidSpec {
+                parameter: "samples",
+                value: format!("{indices:?}"),
+                expected: format!(
+                    "expected a range of the campaign's {} samples",
+                    self.spec.samples
+                ),
+            });
+        }
         std::fs::create_dir_all(directory).map_err(io_error(directory))?;
         let samples_path = directory.join(SAMPLES_FILE);
         let spec_path = directory.join(SPEC_FILE);
         let resume = mode == WriteMode::Resume && samples_path.exists();
         let (existing, writer, staged) = if resume {
             self.check_spec_file(&spec_path)?;
-            let (existing, valid_bytes) = read_samples_prefix(&samples_path)?;
+            let (existing, valid_bytes) = read_samples_prefix(&samples_path, indices.start)?;
             let finished = existing.len() as u64;
-            if finished > self.spec.samples {
+            if finished > indices.end - indices.start {
                 return Err(MonteCarloError::SpecMismatch {
                     path: samples_path,
                     differences: format!(
                         "samples: the file holds {finished} finished samples, more than the {} asked for",
-                        self.spec.samples
+                        indices.end - indices.start
                     ),
                 });
             }
@@ -381,7 +405,8 @@ impl Campaign {
                 .map_err(io_error(&samples_path))?;
             write_atomically(&spec_path, &self.spec_text()?)?;
             let existing: Vec<SampleResult> = existing.into_iter().map(|(_, r)| r).collect();
-            let mut writer = OrderedSampleWriter::new(BufWriter::new(file), finished);
+            let mut writer =
+                OrderedSampleWriter::new(BufWriter::new(file), indices.start + finished);
             if valid_bytes == 0 {
                 writer.write_header().map_err(io_error(&samples_path))?;
             }
@@ -391,19 +416,19 @@ impl Campaign {
             let (samples_staged, spec_staged) = (staged.staged(0), staged.staged(1));
             std::fs::write(spec_staged, self.spec_text()?).map_err(io_error(spec_staged))?;
             let file = File::create(samples_staged).map_err(io_error(samples_staged))?;
-            let mut writer = OrderedSampleWriter::new(BufWriter::new(file), 0);
+            let mut writer = OrderedSampleWriter::new(BufWriter::new(file), indices.start);
             writer.write_header().map_err(io_error(samples_staged))?;
             (Vec::new(), writer, Some(staged))
         };
         let resumed_samples = existing.len() as u64;
-        let total = self.spec.samples;
+        let total = indices.end - indices.start;
         on_progress(CampaignProgress {
             resumed: resumed_samples,
             computed: 0,
             total,
         });
         let state = Mutex::new((writer, Vec::new(), staged));
-        let result = self.run_samples(resumed_samples..total, |sample| {
+        let result = self.run_samples(indices.start + resumed_samples..indices.end, |sample| {
             let mut guard = state.lock().map_err(|_| MonteCarloError::Io {
                 path: samples_path.clone(),
                 source: std::io::Error::other("a writer thread panicked"),
@@ -453,7 +478,7 @@ impl Campaign {
     }
 
     /// The text of `spec.json`.
-    fn spec_text(&self) -> Result<String, MonteCarloError> {
+    pub fn spec_text(&self) -> Result<String, MonteCarloError> {
         serde_json::to_string_pretty(&self.spec_document())
             .map(|text| text + "\n")
             .map_err(|e| MonteCarloError::InvalidSpec {

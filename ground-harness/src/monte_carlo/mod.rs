@@ -60,7 +60,7 @@ pub use campaign::{
 pub use draws::{DrawnStart, PARAMETER_STREAM, SampleParameters, StokesFactors, draw_parameters};
 pub use samples_csv::{
     OrderedSampleWriter, SAMPLES_CSV_COLUMNS, format_sample_row, parse_sample_row, read_samples,
-    samples_csv_header,
+    read_samples_from, samples_csv_header,
 };
 pub use spec::{CampaignSpec, DEFAULT_SAMPLES, RestitutionSpec, StartSpec};
 pub use statistics::{CampaignStatistics, OutcomeFraction, SiteStatistics, Summary};

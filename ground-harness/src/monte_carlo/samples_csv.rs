@@ -357,6 +357,7 @@ pub fn parse_sample_row(line: &str) -> Result<SampleResult, String> {
 /// is not part of it. The rows must be samples 0, 1, 2, … in order.
 pub(super) fn read_samples_prefix(
     path: &Path,
+    first_index: u64,
 ) -> Result<(Vec<(usize, SampleResult)>, u64), MonteCarloError> {
     let bytes = std::fs::read(path).map_err(|source| MonteCarloError::Io {
         path: path.to_path_buf(),
@@ -384,12 +385,12 @@ pub(super) fn read_samples_prefix(
             ))
         }
         .map_err(|m| file_error(line_number, m))?;
-        let expected = results.len() as u64;
+        let expected = first_index + results.len() as u64;
         if result.sample_index != expected {
             return Err(file_error(
                 line_number,
                 format!(
-                    "sample_index {} where sample {expected} was expected (rows must be in order from 0)",
+                    "sample_index {} where sample {expected} was expected (rows must be in order from {first_index})",
                     result.sample_index
                 ),
             ));
@@ -402,7 +403,18 @@ pub(super) fn read_samples_prefix(
 /// The finished samples of an existing `samples.csv`, in index order (a
 /// trailing partial line is ignored).
 pub fn read_samples(path: &Path) -> Result<Vec<SampleResult>, MonteCarloError> {
-    read_samples_prefix(path).map(|(results, _)| results.into_iter().map(|(_, r)| r).collect())
+    read_samples_from(path, 0)
+}
+
+/// The finished samples of a `samples.csv` whose rows start at sample
+/// `first_index` (a shard's), in index order (a trailing partial line is
+/// ignored).
+pub fn read_samples_from(
+    path: &Path,
+    first_index: u64,
+) -> Result<Vec<SampleResult>, MonteCarloError> {
+    read_samples_prefix(path, first_index)
+        .map(|(results, _)| results.into_iter().map(|(_, r)| r).collect())
 }
 
 /// Writes sample rows in index order whatever order they arrive in.

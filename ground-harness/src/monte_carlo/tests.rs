@@ -496,7 +496,7 @@ fn a_file_cut_mid_row_keeps_its_complete_rows() {
     let partial = format_sample_row(&results[5]);
     text.push_str(&partial[..partial.len() / 2]);
     std::fs::write(&path, &text).unwrap();
-    let (read, valid_bytes) = samples_csv::read_samples_prefix(&path).unwrap();
+    let (read, valid_bytes) = samples_csv::read_samples_prefix(&path, 0).unwrap();
     assert_eq!(valid_bytes, valid);
     assert_eq!(read.len(), 5);
     for ((line, a), b) in read.iter().zip(&results) {
@@ -511,7 +511,7 @@ fn a_file_cut_mid_row_keeps_its_complete_rows() {
     assert!(error.contains("line 2"), "{error}");
     // A header cut short reads as an empty file; another header is refused.
     std::fs::write(&path, &samples_csv_header()[..10]).unwrap();
-    assert_eq!(samples_csv::read_samples_prefix(&path).unwrap().1, 0);
+    assert_eq!(samples_csv::read_samples_prefix(&path, 0).unwrap().1, 0);
     std::fs::write(&path, "index,value\n").unwrap();
     assert!(read_samples(&path).is_err());
     std::fs::remove_dir_all(&dir).unwrap();

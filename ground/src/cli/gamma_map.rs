@@ -6,6 +6,7 @@
 use super::CliError;
 use super::args::{argument, check_flag, progress_bar, ranges, thread_pool};
 use super::scenario::ScenarioArgs;
+use super::shard::{RunFacts, ShardRun};
 use crate::plots::{
     ColourScale, Curve, EllipseOutline, ErrorBarSeries, Figure, HeatMap, HeatMapOptions, MapMarker,
     PointSeries, error_bar_plot, heat_map, scatter_projections_series,
@@ -19,6 +20,7 @@ use ground_harness::analyses::gamma_map::{
 };
 use ground_harness::contact::OutcomeKind;
 use ground_harness::results_file::WriteMode;
+use ground_harness::shard::{Shard, ShardRecord};
 use rayon::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -109,6 +111,13 @@ pub struct GammaMapArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Compute only shard K of N of the map's cells (contiguous blocks of
+    /// the cells.csv order, 0 <= K < N): one task of a cluster job array.
+    /// The shard writes cells.csv, spec.json and shard.json; `ground merge`
+    /// combines the N shards, runs the Monte Carlo checks and writes the
+    /// files of a single run, byte for byte.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
 }
 
 /// The largest number of Monte Carlo samples per check cell.
@@ -264,11 +273,25 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
     let threshold = check_flag("--threshold", args.threshold, ranges::GAMMA_THRESHOLD)?;
     let map = GammaMap::new(&scenario, config).map_err(map_error)?;
     let pool = thread_pool(args.threads)?;
-    let mut report = Report::new(args.out.as_deref(), "gamma-map")?;
+    let report = Report::new(args.out.as_deref(), "gamma-map")?;
     let mode = if args.resume {
         WriteMode::Resume
     } else {
         WriteMode::Fresh
+    };
+    let cell_count = map.cells().len();
+    let (indices, shard_run) = match args.shard {
+        Some(shard) => (
+            shard.range_usize(cell_count),
+            Some(ShardRun::start(
+                &report,
+                "gamma-map",
+                shard,
+                cell_count as u64,
+                "cells",
+            )?),
+        ),
+        None => (0..cell_count, None),
     };
     let bar = progress_bar(args.quiet, 0, "");
     bar.set_message("cells");
@@ -279,13 +302,144 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
         }
         bar.set_position(p.computed as u64);
     };
-    let run = pool.install(|| map.run_incremental(report.root(), mode, &on_progress));
+    let run =
+        pool.install(|| map.run_incremental_range(report.root(), mode, indices, &on_progress));
     bar.finish_and_clear();
     let run = run.map_err(map_error)?;
     let map_time_s = started.elapsed().as_secs_f64();
+    let computed = run.computed * map.nodes_per_cell();
+    let cost_line = format!(
+        "cost: {} cells, {} trajectories ({} cells = {} trajectories computed by this run, {} cells resumed from cells.csv); map wall time {:.1} s on {} thread(s) = {:.0} trajectories/s",
+        run.cells.len(),
+        run.cells.len() * map.nodes_per_cell(),
+        run.computed,
+        computed,
+        run.resumed,
+        map_time_s,
+        pool.current_num_threads(),
+        computed as f64 / map_time_s.max(1e-9)
+    );
+    if let Some(shard_run) = shard_run {
+        RunFacts {
+            command: "gamma-map".into(),
+            threads: pool.current_num_threads(),
+            wall_time_s: started.elapsed().as_secs_f64(),
+            resumed_items: run.resumed as u64,
+            computed_items: run.computed as u64,
+            merged_shards: Vec::new(),
+        }
+        .write(report.root())?;
+        println!("{cost_line}");
+        return shard_run.finish(&report);
+    }
+    let root = report.root().to_path_buf();
+    let derived = pool.install(|| derive(&args, &map, &checks, threshold, report, &run.cells));
+    RunFacts {
+        command: "gamma-map".into(),
+        threads: pool.current_num_threads(),
+        wall_time_s: started.elapsed().as_secs_f64(),
+        resumed_items: run.resumed as u64,
+        computed_items: run.computed as u64,
+        merged_shards: Vec::new(),
+    }
+    .write(&root)?;
+    derived?;
+    println!("{cost_line}");
+    Ok(())
+}
+
+/// `ground merge` of the shards of a `ground gamma-map` run (`args`, as the
+/// shards recorded them): checks that each shard holds its cells of this
+/// very map, writes `cells.csv` and `spec.json` as a single run does, then
+/// runs the Monte Carlo checks and writes everything derived from the map.
+pub fn merge(args: &GammaMapArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(), CliError> {
+    let started = Instant::now();
+    let scenario = args.scenario.load()?;
+    let config = config_from_args(args)?;
+    let checks = check_cells(args, &config)?;
+    let threshold = check_flag("--threshold", args.threshold, ranges::GAMMA_THRESHOLD)?;
+    let map = GammaMap::new(&scenario, config).map_err(map_error)?;
+    let pool = thread_pool(args.threads)?;
+    let spec_text = map.spec_file_text();
+    let every_cell = map.cells();
+    let mut cells = Vec::with_capacity(every_cell.len());
+    for (directory, record) in shards {
+        let spec_path = directory.join(ground_harness::analyses::gamma_map::SPEC_FILE);
+        let found = std::fs::read_to_string(&spec_path).map_err(|source| CliError::Io {
+            path: spec_path.clone(),
+            source,
+        })?;
+        if found != spec_text {
+            return Err(CliError::Other(format!(
+                "{}: not the spec of the map the shards recorded (the scenario or a map option changed since shard {} ran)",
+                spec_path.display(),
+                record.shard
+            )));
+        }
+        let cells_path = directory.join(ground_harness::analyses::gamma_map::CELLS_FILE);
+        let found = map.read_cells_file(&cells_path).map_err(map_error)?;
+        let range = record.shard.range_usize(every_cell.len());
+        let expected = every_cell.get(range.clone()).unwrap_or(&[]);
+        let keys: Vec<_> = found
+            .iter()
+            .filter_map(|c| map.key_of(c.surface, c.speed_cm_s, c.impact_angle_deg))
+            .collect();
+        if keys != expected {
+            return Err(CliError::Other(format!(
+                "shard {} in {} holds {} of its {} cells ({}..{}) or cells of another shard; re-run it with --shard {} --resume",
+                record.shard,
+                directory.display(),
+                keys.iter().filter(|k| expected.contains(k)).count(),
+                expected.len(),
+                range.start,
+                range.end,
+                record.shard
+            )));
+        }
+        cells.extend(found);
+    }
+    let report = Report::new(args.out.as_deref(), "gamma-map")?;
+    let write = |name: &str, text: &str| {
+        let path = report.path(name);
+        std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })
+    };
+    write(
+        ground_harness::analyses::gamma_map::CELLS_FILE,
+        &GammaMap::cells_file_text(&cells),
+    )?;
+    write(ground_harness::analyses::gamma_map::SPEC_FILE, &spec_text)?;
+    let root = report.root().to_path_buf();
+    let derived = pool.install(|| derive(args, &map, &checks, threshold, report, &cells));
+    RunFacts {
+        command: "gamma-map".into(),
+        threads: pool.current_num_threads(),
+        wall_time_s: started.elapsed().as_secs_f64(),
+        resumed_items: cells.len() as u64,
+        computed_items: 0,
+        merged_shards: shards
+            .iter()
+            .map(|(d, _)| d.display().to_string())
+            .collect(),
+    }
+    .write(&root)?;
+    derived?;
+    println!("merged {} shards: {} cells", shards.len(), cells.len());
+    Ok(())
+}
+
+/// Everything a map run derives from its cells (in [`GammaMap::cells`]
+/// order), on the current pool: the Monte Carlo checks at `checks`, the
+/// settle boundaries and their table images, the figures and the summary.
+fn derive(
+    args: &GammaMapArgs,
+    map: &GammaMap,
+    checks: &[(f64, f64)],
+    threshold: f64,
+    mut report: Report,
+    cells: &[CellResult],
+) -> Result<(), CliError> {
     report.register(ground_harness::analyses::gamma_map::CELLS_FILE);
     report.register(ground_harness::analyses::gamma_map::SPEC_FILE);
-
     let check_started = Instant::now();
     let jobs: Vec<(SurfaceModel, f64, f64)> = map
         .config()
@@ -296,15 +450,14 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
     let check_bar = progress_bar(args.quiet, 0, "");
     check_bar.set_message("Monte Carlo check cells");
     check_bar.set_length(jobs.len() as u64);
-    let results: Result<Vec<CellCheck>, GammaMapError> = pool.install(|| {
-        jobs.par_iter()
-            .map(|&(surface, speed, angle)| {
-                let check = map.monte_carlo(surface, speed, angle, args.check_samples);
-                check_bar.inc(1);
-                check
-            })
-            .collect()
-    });
+    let results: Result<Vec<CellCheck>, GammaMapError> = jobs
+        .par_iter()
+        .map(|&(surface, speed, angle)| {
+            let check = map.monte_carlo(surface, speed, angle, args.check_samples);
+            check_bar.inc(1);
+            check
+        })
+        .collect();
     check_bar.finish_and_clear();
     let checks = results.map_err(map_error)?;
     let check_time_s = check_started.elapsed().as_secs_f64();
@@ -313,51 +466,24 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
         .config()
         .surfaces
         .iter()
-        .map(|s| map.settle_boundary(*s, &run.cells, threshold))
+        .map(|s| map.settle_boundary(*s, cells, threshold))
         .collect::<Result<_, _>>()
         .map_err(map_error)?;
-    write_checks(&mut report, &map, &run.cells, &checks)?;
-    let digests = write_boundaries(
-        &mut report,
-        &map,
-        &boundaries,
-        threshold,
-        args.table_version,
-    )?;
-    plot_maps(
-        &mut report,
-        &map,
-        &run.cells,
-        &boundaries,
-        &checks,
-        threshold,
-    )?;
-    plot_relation(&mut report, &run.cells, &checks, threshold)?;
-    plot_check_positions(&mut report, &map, &checks)?;
-    let timing = Timing {
-        map_time_s,
-        check_time_s,
-        threads: pool.current_num_threads(),
-        resumed: run.resumed,
-        computed: run.computed,
-    };
+    write_checks(&mut report, map, cells, &checks)?;
+    let digests = write_boundaries(&mut report, map, &boundaries, threshold, args.table_version)?;
+    plot_maps(&mut report, map, cells, &boundaries, &checks, threshold)?;
+    plot_relation(&mut report, cells, &checks, threshold)?;
+    plot_check_positions(&mut report, map, &checks)?;
     let results = Results {
-        cells: &run.cells,
+        cells,
         checks: &checks,
         boundaries: &boundaries,
         digests: &digests,
     };
-    let summary = summary(&map, &results, threshold, &timing, &report);
-    report.finish(&summary)
-}
-
-/// Wall times and counts of a run.
-struct Timing {
-    map_time_s: f64,
-    check_time_s: f64,
-    threads: usize,
-    resumed: usize,
-    computed: usize,
+    let summary = summary(map, &results, threshold, &report);
+    report.finish(&summary)?;
+    println!("Monte Carlo checks: wall time {check_time_s:.1} s");
+    Ok(())
 }
 
 /// The map cell of a check.
@@ -784,13 +910,7 @@ struct Results<'a> {
     digests: &'a [(SurfaceModel, String)],
 }
 
-fn summary(
-    map: &GammaMap,
-    results: &Results<'_>,
-    threshold: f64,
-    timing: &Timing,
-    report: &Report,
-) -> String {
+fn summary(map: &GammaMap, results: &Results<'_>, threshold: f64, report: &Report) -> String {
     let Results {
         cells,
         checks,
@@ -838,18 +958,10 @@ fn summary(
             ground_harness::contact::SettleCriterion::NormalSpeed => "normal",
         }
     ));
-    let trajectories = cells.len() * map.nodes_per_cell();
-    let computed = timing.computed * map.nodes_per_cell();
     md.bullet(format!(
-        "cost: {} cells, {} trajectories ({} cells = {} trajectories computed by this run, {} cells resumed from cells.csv); map wall time {:.1} s on {} thread(s) = {:.0} trajectories/s",
+        "cost: {} cells, {} trajectories (wall time and threads of the run: run.json)",
         cells.len(),
-        trajectories,
-        timing.computed,
-        computed,
-        timing.resumed,
-        timing.map_time_s,
-        timing.threads,
-        computed as f64 / timing.map_time_s.max(1e-9)
+        cells.len() * map.nodes_per_cell(),
     ));
     md.bullet(format!(
         "γ̃ threshold for \"settles\": {threshold} (full state, end of the window), i.e. a spread √λ_max of {:.1} m of the uncertain set at rest (t^γ̃ − 1 in units of L, t = {} h in time units); a cell counts as settling when its γ̃ is below it and its nominal trajectory settled on Dimorphos (γ̃ measures compactness, not where the set ends: a set that crashes on Didymos together is compact too). The default 0.03 keeps that spread below Dimorphos' mean radius (76 m): the set comes to rest together near its touchdown; the Monte Carlo checks below show how the settle fraction falls above it (docs/decisions.md).",
@@ -1015,9 +1127,8 @@ fn summary(
             .iter()
             .chain(["summary.md".to_string()].iter()),
     ));
-    md.line(format!(
-        "cells.csv: one row per cell (γ̃ dimensionless, speed in cm/s, angle in deg, position spread √λ_max in m, node outcome counts). Heat maps gamma_<surface>.png: log colour scale of γ̃, the threshold contour, v_max per angle and the fitted boundary, the check cells with their Monte Carlo settle fraction. Check wall time {:.1} s.",
-        timing.check_time_s
-    ));
+    md.line(
+        "cells.csv: one row per cell (γ̃ dimensionless, speed in cm/s, angle in deg, position spread √λ_max in m, node outcome counts). Heat maps gamma_<surface>.png: log colour scale of γ̃, the threshold contour, v_max per angle and the fitted boundary, the check cells with their Monte Carlo settle fraction.",
+    );
     md.finish()
 }

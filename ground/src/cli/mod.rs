@@ -16,6 +16,7 @@ mod nci;
 mod propagate;
 mod rocks;
 mod scenario;
+mod shard;
 mod tables;
 mod uplink;
 
@@ -79,6 +80,11 @@ pub enum Command {
     /// (acknowledged, retried), verify the active tables byte for byte.
     #[command(subcommand)]
     Uplink(uplink::UplinkCommand),
+    /// Combine the shards of a `--shard K/N` run (job-array tasks) into the
+    /// files of a single run, byte for byte: checks that every shard is
+    /// there once, finished, and of the same run (naming any missing,
+    /// duplicated or unfinished one).
+    Merge(shard::MergeArgs),
 }
 
 /// Parse the command line and run; errors go to stderr with exit code 1,
@@ -123,6 +129,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Design(command) => design::run(command),
         Command::Tables(command) => tables::run(command),
         Command::Uplink(command) => uplink::run(command),
+        Command::Merge(args) => shard::run(args),
     }
 }
 

@@ -19,17 +19,19 @@ use super::args::{
 };
 use super::figures::body_outlines;
 use super::scenario::ScenarioArgs;
+use super::shard::{RunFacts, ShardRun};
 use crate::plots::{
     Figure, Histogram, PointSeries, histogram_with_curve, scatter_projections_series,
 };
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::contact::OutcomeKind;
 use ground_harness::monte_carlo::{
-    Campaign, CampaignProgress, CampaignRun, CampaignSpec, CampaignStatistics, DEFAULT_SAMPLES,
-    MonteCarloError, RestitutionSpec, SAMPLES_FILE, SPEC_FILE, SampleResult, StartSpec,
-    StokesFactors, Summary, WriteMode,
+    Campaign, CampaignProgress, CampaignSpec, CampaignStatistics, DEFAULT_SAMPLES, MonteCarloError,
+    OrderedSampleWriter, RestitutionSpec, SAMPLES_FILE, SPEC_FILE, SampleResult, StartSpec,
+    StokesFactors, Summary, WriteMode, read_samples_from,
 };
 use ground_harness::propagation::Propagator;
+use ground_harness::shard::{Shard, ShardRecord};
 use ground_harness::valid_range::ValidRange;
 
 /// Half-width of the Dimorphos-centred view, in Dimorphos semi-major axes.
@@ -128,6 +130,12 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Compute only shard K of N of the samples (contiguous blocks, 0 <= K
+    /// < N): one task of a cluster job array. The shard writes samples.csv,
+    /// spec.json and shard.json; `ground merge` combines the N shards into
+    /// the files of a single run, byte for byte.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
 }
 
 fn sigma(flag: &str, value: Option<f64>, range: ValidRange) -> Result<f64, CliError> {
@@ -270,16 +278,14 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     bar
 }
 
-/// The `summary.json` document (keys sorted when written).
+/// The `summary.json` document (keys sorted when written): the results
+/// only, so that a merged run's is byte for byte a single run's (how the
+/// run was carried out is in `run.json`).
 #[derive(Serialize)]
 struct SummaryDocument<'a> {
     command: &'static str,
     scenario: &'a str,
     spec: &'a CampaignSpec,
-    threads: usize,
-    wall_time_s: f64,
-    resumed_samples: u64,
-    computed_samples: u64,
     statistics: &'a CampaignStatistics,
     files: &'a [String],
 }
@@ -290,11 +296,25 @@ pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
     let spec = spec_from_args(&args.campaign, &scenario)?;
     let campaign = Campaign::new(&scenario, spec).map_err(campaign_error)?;
     let pool = thread_pool(args.run.threads)?;
-    let mut report = Report::new(args.run.out.as_deref(), "monte-carlo")?;
+    let report = Report::new(args.run.out.as_deref(), "monte-carlo")?;
     let mode = if args.run.resume {
         WriteMode::Resume
     } else {
         WriteMode::Fresh
+    };
+    let samples = campaign.spec().samples;
+    let (indices, shard_run) = match args.run.shard {
+        Some(shard) => (
+            shard.range(samples),
+            Some(ShardRun::start(
+                &report,
+                "monte-carlo",
+                shard,
+                samples,
+                "samples",
+            )?),
+        ),
+        None => (0..samples, None),
     };
     let bar = progress_bar(args.run.quiet);
     let on_progress = |progress: CampaignProgress| {
@@ -306,41 +326,142 @@ pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
     };
     let started = Instant::now();
     let run = pool
-        .install(|| campaign.run_incremental(report.root(), mode, &on_progress))
+        .install(|| campaign.run_incremental_range(report.root(), mode, indices, &on_progress))
         .map_err(campaign_error);
     bar.finish_and_clear();
     let run = run?;
-    let wall_time_s = started.elapsed().as_secs_f64();
-    let statistics = CampaignStatistics::from_results(&run.results);
+    let facts = RunFacts {
+        command: "monte-carlo".into(),
+        threads: pool.current_num_threads(),
+        wall_time_s: started.elapsed().as_secs_f64(),
+        resumed_items: run.resumed_samples,
+        computed_items: run.computed_samples,
+        merged_shards: Vec::new(),
+    };
+    facts.write(report.root())?;
+    let run_line = format!(
+        "run: {} samples ({} resumed from samples.csv, {} computed) on {} thread(s), wall time {:.1} s",
+        run.results.len(),
+        facts.resumed_items,
+        facts.computed_items,
+        facts.threads,
+        facts.wall_time_s
+    );
+    if let Some(shard_run) = shard_run {
+        println!("{run_line}");
+        return shard_run.finish(&report);
+    }
+    write_results(report, &scenario.source.label(), &campaign, &run.results)?;
+    println!("{run_line}");
+    Ok(())
+}
+
+/// `ground merge` of the shards of a `ground monte-carlo` run (`args`, as
+/// the shards recorded them): checks that each shard holds its samples of
+/// this very campaign, then writes `samples.csv`, `spec.json`, the
+/// statistics, figures and summaries exactly as a single run does.
+pub fn merge(args: &MonteCarloArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(), CliError> {
+    let started = Instant::now();
+    let scenario = args.campaign.scenario.load()?;
+    let spec = spec_from_args(&args.campaign, &scenario)?;
+    let campaign = Campaign::new(&scenario, spec).map_err(campaign_error)?;
+    let spec_text = campaign.spec_text().map_err(campaign_error)?;
+    let mut results = Vec::new();
+    for (directory, record) in shards {
+        let spec_path = directory.join(SPEC_FILE);
+        let found = std::fs::read_to_string(&spec_path).map_err(|source| CliError::Io {
+            path: spec_path.clone(),
+            source,
+        })?;
+        if found != spec_text {
+            return Err(CliError::Other(format!(
+                "{}: not the spec of the run the shards recorded (the scenario or a campaign option changed since shard {} ran)",
+                spec_path.display(),
+                record.shard
+            )));
+        }
+        let range = record.range();
+        let rows = read_samples_from(&directory.join(SAMPLES_FILE), range.start)
+            .map_err(campaign_error)?;
+        if rows.len() as u64 != range.end - range.start {
+            return Err(CliError::Other(format!(
+                "shard {} in {} holds {} of its {} samples ({}..{}); re-run it with --shard {} --resume",
+                record.shard,
+                directory.display(),
+                rows.len(),
+                range.end - range.start,
+                range.start,
+                range.end,
+                record.shard
+            )));
+        }
+        results.extend(rows);
+    }
+    let report = Report::new(args.run.out.as_deref(), "monte-carlo")?;
+    let mut writer = OrderedSampleWriter::new(Vec::new(), 0);
+    let samples_path = report.path(SAMPLES_FILE);
+    let io = |source| CliError::Io {
+        path: samples_path.clone(),
+        source,
+    };
+    writer.write_header().map_err(io)?;
+    for result in &results {
+        writer.push(*result).map_err(io)?;
+    }
+    let bytes = writer.into_inner().map_err(io)?;
+    std::fs::write(&samples_path, bytes).map_err(io)?;
+    let spec_path = report.path(SPEC_FILE);
+    std::fs::write(&spec_path, &spec_text).map_err(|source| CliError::Io {
+        path: spec_path.clone(),
+        source,
+    })?;
+    let root = report.root().to_path_buf();
+    RunFacts {
+        command: "monte-carlo".into(),
+        threads: rayon::current_num_threads(),
+        wall_time_s: started.elapsed().as_secs_f64(),
+        resumed_items: results.len() as u64,
+        computed_items: 0,
+        merged_shards: shards
+            .iter()
+            .map(|(d, _)| d.display().to_string())
+            .collect(),
+    }
+    .write(&root)?;
+    write_results(report, &scenario.source.label(), &campaign, &results)?;
+    println!("merged {} shards: {} samples", shards.len(), results.len());
+    Ok(())
+}
+
+/// The files a run derives from its samples (in index order): figures,
+/// `summary.json`, `summary.md`.
+fn write_results(
+    mut report: Report,
+    scenario_label: &str,
+    campaign: &Campaign,
+    results: &[SampleResult],
+) -> Result<(), CliError> {
+    let statistics = CampaignStatistics::from_results(results);
     report.register(SAMPLES_FILE);
     report.register(SPEC_FILE);
-    plot(&mut report, &campaign, &run.results)?;
+    plot(&mut report, campaign, results)?;
     report.register("summary.json");
     report.register("summary.md");
-    let scenario_label = scenario.source.label();
-    let threads = pool.current_num_threads();
     let files = report.files().to_vec();
     report.json(
         "summary.json",
         &SummaryDocument {
             command: "ground monte-carlo",
-            scenario: &scenario_label,
+            scenario: scenario_label,
             spec: campaign.spec(),
-            threads,
-            wall_time_s,
-            resumed_samples: run.resumed_samples,
-            computed_samples: run.computed_samples,
             statistics: &statistics,
             files: &files,
         },
     )?;
     let markdown = MarkdownSummary {
-        scenario: scenario_label,
-        campaign: &campaign,
-        run: &run,
+        scenario: scenario_label.to_string(),
+        campaign,
         statistics: &statistics,
-        threads,
-        wall_time_s,
         files: &files,
     }
     .markdown();
@@ -488,10 +609,7 @@ fn count_histogram(values: &[f64]) -> Option<Histogram> {
 struct MarkdownSummary<'a> {
     scenario: String,
     campaign: &'a Campaign,
-    run: &'a CampaignRun,
     statistics: &'a CampaignStatistics,
-    threads: usize,
-    wall_time_s: f64,
     files: &'a [String],
 }
 
@@ -556,14 +674,8 @@ impl MarkdownSummary<'_> {
             ),
         });
         text.bullet(format!(
-            "samples: {} (seed {}; {} resumed from samples.csv, {} computed), span {} h, {} thread(s), wall time {:.1} s",
-            stats.samples,
-            spec.run_seed,
-            self.run.resumed_samples,
-            self.run.computed_samples,
-            spec.span_h,
-            self.threads,
-            self.wall_time_s
+            "samples: {} (seed {}), span {} h (wall time and threads of the run: run.json)",
+            stats.samples, spec.run_seed, spec.span_h,
         ));
         let mut outcomes = Table::new(&[
             ("outcome", Align::Left),

@@ -256,6 +256,31 @@ impl GammaMap {
         }
     }
 
+    /// The finished cells of a `cells.csv` of this map (a shard's, to be
+    /// merged), in [`GammaMap::cells`] order.
+    pub fn read_cells_file(&self, path: &Path) -> Result<Vec<CellResult>, GammaMapError> {
+        let (mut by_key, _) = self.read_cells(path)?;
+        Ok(self
+            .cells()
+            .iter()
+            .filter_map(|k| by_key.remove(k))
+            .collect())
+    }
+
+    /// The text of `spec.json`.
+    pub fn spec_file_text(&self) -> String {
+        self.spec_text()
+    }
+
+    /// The text of `cells.csv` holding `cells` (in the order given).
+    pub fn cells_file_text(cells: &[CellResult]) -> String {
+        let mut text = cells_header();
+        for cell in cells {
+            text.push_str(&format_cell(cell));
+        }
+        text
+    }
+
     /// The finished cells of an existing `cells.csv`, by key, and the
     /// length of its valid part.
     fn read_cells(
@@ -315,6 +340,27 @@ impl GammaMap {
         mode: WriteMode,
         on_progress: &(dyn Fn(MapProgress) + Sync),
     ) -> Result<MapRun, GammaMapError> {
+        self.run_incremental_range(directory, mode, 0..self.cells().len(), on_progress)
+    }
+
+    /// [`Self::run_incremental`] for the cells `indices` of
+    /// [`GammaMap::cells`] only (a shard, see [`crate::shard`]): `cells.csv`
+    /// holds those cells, and a resumed file must hold no other.
+    pub fn run_incremental_range(
+        &self,
+        directory: &Path,
+        mode: WriteMode,
+        indices: std::ops::Range<usize>,
+        on_progress: &(dyn Fn(MapProgress) + Sync),
+    ) -> Result<MapRun, GammaMapError> {
+        let every_cell = self.cells();
+        let Some(all) = every_cell.get(indices.clone()) else {
+            return Err(GammaMapError::Parameter {
+                name: "cells",
+                value: format!("{indices:?}"),
+                expected: format!("a range of the map's {} cells", every_cell.len()),
+            });
+        };
         std::fs::create_dir_all(directory).map_err(io_error(directory))?;
         let cells_path = directory.join(CELLS_FILE);
         let spec_path = directory.join(SPEC_FILE);
@@ -322,6 +368,15 @@ impl GammaMap {
         let (done, out, staged) = if resume {
             self.check_spec_file(&spec_path)?;
             let (done, valid) = self.read_cells(&cells_path)?;
+            if let Some(key) = done.keys().find(|k| !all.contains(k)) {
+                return Err(GammaMapError::SpecMismatch {
+                    path: cells_path,
+                    differences: format!(
+                        "cell {key:?} is not one of this run's cells {}..{} (a row of another shard)",
+                        indices.start, indices.end
+                    ),
+                });
+            }
             let file = OpenOptions::new()
                 .write(true)
                 .open(&cells_path)
@@ -349,7 +404,6 @@ impl GammaMap {
                 .map_err(io_error(cells_staged))?;
             (BTreeMap::new(), out, Some(staged))
         };
-        let all = self.cells();
         let todo: Vec<CellKey> = all
             .iter()
             .filter(|k| !done.contains_key(k))
@@ -399,10 +453,7 @@ impl GammaMap {
         let mut by_key = done;
         by_key.extend(computed);
         let cells: Vec<CellResult> = all.iter().filter_map(|k| by_key.remove(k)).collect();
-        let mut text = cells_header();
-        for cell in &cells {
-            text.push_str(&format_cell(cell));
-        }
+        let text = Self::cells_file_text(&cells);
         write_atomically(&cells_path, &text)
             .map_err(|(path, source)| GammaMapError::Io { path, source })?;
         Ok(MapRun {

@@ -1,0 +1,166 @@
+//! `--shard K/N` of the campaign-like commands and `ground merge`, which
+//! combines the shards of one run into the files a single run writes, byte
+//! for byte (see [`ground_harness::shard`] for the partition).
+//!
+//! A shard run writes its results for its items and `shard.json` (marked
+//! complete only when every item is done), and no summary or figures: those
+//! are the merge's, drawn from the merged data. The run facts that depend
+//! on how a run was carried out (wall time, threads, resumed items) are
+//! never in the merged files; every command writes them to `run.json`.
+
+use std::path::PathBuf;
+
+use clap::Parser;
+use ground_harness::shard::{Shard, ShardError, ShardRecord, check_shards, defining_arguments};
+use serde::Serialize;
+
+use super::{Cli, CliError, Command};
+use crate::report::Report;
+
+/// Arguments of `ground merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The shard directories of one run (each with its shard.json), in any
+    /// order; every shard 0..N−1 exactly once.
+    #[arg(required = true, value_name = "SHARD_DIR")]
+    pub shards: Vec<PathBuf>,
+    /// Output directory (default out/<command>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads for what the merge computes (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// A shard of the current command's run, from `--shard`, with its record.
+#[derive(Debug)]
+pub struct ShardRun {
+    /// The record written in the output directory.
+    pub record: ShardRecord,
+}
+
+impl ShardRun {
+    /// Starts shard `shard` of a run of `command` over `total_items`
+    /// `item_name`, writing its record (not complete) in `report`'s
+    /// directory. The defining arguments are this process's command line.
+    pub fn start(
+        report: &Report,
+        command: &str,
+        shard: Shard,
+        total_items: u64,
+        item_name: &str,
+    ) -> Result<ShardRun, CliError> {
+        let arguments: Vec<String> = std::env::args().skip(2).collect();
+        let record = ShardRecord::new(
+            command,
+            defining_arguments(&arguments),
+            shard,
+            total_items,
+            item_name,
+        );
+        record.write(report.root()).map_err(shard_error)?;
+        Ok(ShardRun { record })
+    }
+
+    /// Marks the shard complete and says so on stdout.
+    pub fn finish(mut self, report: &Report) -> Result<(), CliError> {
+        self.record.complete = true;
+        self.record.write(report.root()).map_err(shard_error)?;
+        let [start, end] = self.record.items;
+        println!(
+            "shard {} of `ground {}`: {} {start}..{end} of {} done in {}; combine the shards with `ground merge --out DIR SHARD_DIR...`",
+            self.record.shard,
+            self.record.command,
+            self.record.item_name,
+            self.record.total_items,
+            report.root().display()
+        );
+        Ok(())
+    }
+}
+
+/// A shard error as a command error.
+pub fn shard_error(error: ShardError) -> CliError {
+    match error {
+        ShardError::Io { path, source } => CliError::Io { path, source },
+        other => CliError::Other(other.to_string()),
+    }
+}
+
+/// What `run.json` holds: how a run was carried out (none of it changes a
+/// result, so none of it is in the other files).
+#[derive(Debug, Serialize)]
+pub struct RunFacts {
+    /// The command.
+    pub command: String,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time of the run, s.
+    pub wall_time_s: f64,
+    /// Items found finished in an existing file.
+    pub resumed_items: u64,
+    /// Items computed by this run.
+    pub computed_items: u64,
+    /// For a merge: the shard directories merged, in shard order.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub merged_shards: Vec<String>,
+}
+
+impl RunFacts {
+    /// Writes `run.json` in `directory` (not listed among the result
+    /// files).
+    pub fn write(&self, directory: &std::path::Path) -> Result<(), CliError> {
+        let path = directory.join("run.json");
+        let text = serde_json::to_string_pretty(self)
+            .map_err(|e| CliError::Other(format!("run.json: {e}")))?
+            + "\n";
+        std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })
+    }
+}
+
+/// Run `ground merge`.
+pub fn run(args: MergeArgs) -> Result<(), CliError> {
+    let shards = check_shards(&args.shards).map_err(shard_error)?;
+    let Some((_, first)) = shards.first().cloned() else {
+        return Err(shard_error(ShardError::NoShards));
+    };
+    let mut argv = vec!["ground".to_string(), first.command.clone()];
+    argv.extend(first.arguments.iter().cloned());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&first.command));
+    argv.push("--out".into());
+    argv.push(out.display().to_string());
+    if let Some(threads) = args.threads {
+        argv.push("--threads".into());
+        argv.push(threads.to_string());
+    }
+    let cli = Cli::try_parse_from(&argv).map_err(|e| {
+        CliError::Other(format!(
+            "the shards' command line `{}` no longer parses: {}",
+            argv.join(" "),
+            e.render().to_string().trim()
+        ))
+    })?;
+    let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize())
+    {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    };
+    if let Some((directory, _)) = shards.iter().find(|(d, _)| same(d, &out)) {
+        return Err(CliError::Argument(format!(
+            "--out {}: is the directory of a shard ({}); merge into another directory",
+            out.display(),
+            directory.display()
+        )));
+    }
+    match cli.command {
+        Command::MonteCarlo(ref run) => super::monte_carlo::merge(run, &shards),
+        Command::GammaMap(ref run) => super::gamma_map::merge(run, &shards),
+        _ => Err(CliError::Other(format!(
+            "`ground {}` has no shards to merge",
+            first.command
+        ))),
+    }
+}

@@ -1,0 +1,250 @@
+//! `--shard K/N` and `ground merge`: the shards of a small Monte Carlo
+//! campaign and of a small γ̃ map, for N = 1, 2, 3 and 7, merge into files
+//! byte-identical to the single run's; a missing, duplicated, unfinished
+//! or foreign shard is refused, naming it; an unfinished shard resumed
+//! completes the merge.
+
+test_support::binary_test_helpers!(ground, "CARGO_BIN_EXE_ground", "ground-shard-cli");
+
+use std::path::{Path, PathBuf};
+
+/// A fixed creation time, so that table images are reproducible.
+const EPOCH: (&str, &str) = ("SOURCE_DATE_EPOCH", "1790000000");
+
+const CAMPAIGN: [&str; 9] = [
+    "monte-carlo",
+    "--samples",
+    "11",
+    "--hours",
+    "1",
+    "--rocks",
+    "nominal",
+    "--speed-sigma-cm-s",
+    "0.5",
+];
+
+const MAP: [&str; 19] = [
+    "gamma-map",
+    "--speed-min-cm-s",
+    "2",
+    "--speed-max-cm-s",
+    "10",
+    "--speed-step-cm-s",
+    "4",
+    "--angle-max-deg",
+    "60",
+    "--angle-step-deg",
+    "30",
+    "--level",
+    "1",
+    "--surfaces",
+    "smooth,nominal-rocks",
+    "--check-cells",
+    "2:0,10:60",
+    "--check-samples",
+    "10",
+];
+
+#[cfg(test)]
+fn run(args: &[&str]) -> std::process::Output {
+    test_support::run_with_env(env!("CARGO_BIN_EXE_ground"), args, &[EPOCH])
+}
+
+#[cfg(test)]
+fn succeeded(output: &std::process::Output) -> String {
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+#[cfg(test)]
+fn failed(output: &std::process::Output) -> String {
+    assert!(
+        !output.status.success(),
+        "succeeded: {}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// Runs `command` whole into `out`, and as shard K/N into `shards/K`.
+#[cfg(test)]
+fn run_into(command: &[&str], out: &Path, shard: Option<(u32, u32)>) {
+    let out = out.to_str().unwrap();
+    let shard = shard.map(|(k, n)| format!("{k}/{n}"));
+    let mut args: Vec<&str> = command.to_vec();
+    args.extend(["--quiet", "--threads", "2", "--out", out]);
+    if let Some(shard) = &shard {
+        args.extend(["--shard", shard]);
+    }
+    succeeded(&run(&args));
+}
+
+/// Every file of the single run but `run.json` is in `merged` with the
+/// same bytes, and `merged` has no file the single run lacks.
+#[cfg(test)]
+fn same_files(single: &Path, merged: &Path) {
+    let names = |dir: &Path| -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n != "run.json")
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(names(single), names(merged));
+    assert!(names(single).len() >= 6, "{:?}", names(single));
+    for name in names(single) {
+        assert!(
+            std::fs::read(single.join(&name)).unwrap()
+                == std::fs::read(merged.join(&name)).unwrap(),
+            "{name} differs between {} and {}",
+            single.display(),
+            merged.display()
+        );
+    }
+}
+
+#[cfg(test)]
+fn shard_dirs(root: &Path, count: u32) -> Vec<PathBuf> {
+    (0..count).map(|k| root.join(k.to_string())).collect()
+}
+
+#[cfg(test)]
+fn merge(out: &Path, shards: &[PathBuf]) -> std::process::Output {
+    let mut args = vec![
+        "merge".to_string(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    args.extend(shards.iter().map(|d| d.display().to_string()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    run(&args)
+}
+
+#[cfg(test)]
+fn shards_merge_to_the_single_run(command: &[&str], name: &str) {
+    let root = scratch(name);
+    let single = root.join("single");
+    run_into(command, &single, None);
+    for count in [1, 2, 3, 7] {
+        let shards_root = root.join(format!("shards-{count}"));
+        for k in 0..count {
+            run_into(command, &shards_root.join(k.to_string()), Some((k, count)));
+        }
+        let mut shards = shard_dirs(&shards_root, count);
+        shards.reverse();
+        let merged = root.join(format!("merged-{count}"));
+        let stdout = succeeded(&merge(&merged, &shards));
+        assert!(
+            stdout.contains(&format!("merged {count} shards")),
+            "{stdout}"
+        );
+        same_files(&single, &merged);
+    }
+}
+
+#[test]
+#[cfg(test)]
+fn monte_carlo_shards_merge_to_the_single_run() {
+    shards_merge_to_the_single_run(&CAMPAIGN, "monte-carlo");
+}
+
+#[test]
+#[cfg(test)]
+fn gamma_map_shards_merge_to_the_single_run() {
+    shards_merge_to_the_single_run(&MAP, "gamma-map");
+}
+
+#[test]
+#[cfg(test)]
+fn missing_duplicated_unfinished_and_foreign_shards_are_named() {
+    let root = scratch("refusals");
+    let shards = shard_dirs(&root.join("shards"), 3);
+    for (k, dir) in shards.iter().enumerate() {
+        run_into(&CAMPAIGN, dir, Some((k as u32, 3)));
+    }
+    let out = root.join("merged");
+
+    let stderr = failed(&merge(&out, &[shards[0].clone(), shards[2].clone()]));
+    assert!(stderr.contains("shard(s) 1 of 3 missing"), "{stderr}");
+
+    let stderr = failed(&merge(
+        &out,
+        &[
+            shards[0].clone(),
+            shards[1].clone(),
+            shards[1].clone(),
+            shards[2].clone(),
+        ],
+    ));
+    assert!(stderr.contains("shard 1/3 is given twice"), "{stderr}");
+
+    // A shard of another run (another seed).
+    let foreign = root.join("foreign");
+    let mut other: Vec<&str> = CAMPAIGN.to_vec();
+    other.extend(["--seed", "5"]);
+    run_into(&other, &foreign, Some((1, 3)));
+    let stderr = failed(&merge(
+        &out,
+        &[shards[0].clone(), foreign, shards[2].clone()],
+    ));
+    assert!(stderr.contains("is a shard of another run"), "{stderr}");
+    assert!(stderr.contains("--seed"), "{stderr}");
+
+    // A killed shard: its record says unfinished and its file is cut
+    // short. The merge names it; resuming that shard alone completes it.
+    let record_path = shards[1].join("shard.json");
+    let record = std::fs::read_to_string(&record_path).unwrap();
+    std::fs::write(
+        &record_path,
+        record.replace("\"complete\": true", "\"complete\": false"),
+    )
+    .unwrap();
+    let samples = std::fs::read_to_string(shards[1].join("samples.csv")).unwrap();
+    let cut: String = samples.lines().take(2).map(|l| format!("{l}\n")).collect();
+    std::fs::write(shards[1].join("samples.csv"), cut).unwrap();
+    let stderr = failed(&merge(&out, &shards));
+    assert!(stderr.contains("not finished"), "{stderr}");
+    assert!(
+        stderr.contains(&format!("1/3 in {}", shards[1].display())),
+        "{stderr}"
+    );
+    assert!(!out.join("summary.json").exists());
+
+    // A record that claims completion over a short file is caught too.
+    std::fs::write(&record_path, &record).unwrap();
+    let stderr = failed(&merge(&out, &shards));
+    assert!(stderr.contains("holds 1 of its 4 samples"), "{stderr}");
+
+    let mut resume: Vec<&str> = CAMPAIGN.to_vec();
+    resume.push("--resume");
+    let stdout = {
+        let dir = shards[1].to_str().unwrap();
+        let mut args = resume.clone();
+        args.extend(["--quiet", "--out", dir, "--shard", "1/3"]);
+        succeeded(&run(&args))
+    };
+    assert!(
+        stdout.contains("1 resumed from samples.csv, 3 computed"),
+        "{stdout}"
+    );
+    succeeded(&merge(&out, &shards));
+    let single = root.join("single");
+    run_into(&CAMPAIGN, &single, None);
+    same_files(&single, &out);
+
+    // Bad --shard values are refused by name.
+    for bad in ["3/3", "1", "a/b", "0/0"] {
+        let stderr = failed(&ground(&["monte-carlo", "--samples", "2", "--shard", bad]));
+        assert!(stderr.contains("--shard"), "{bad}: {stderr}");
+        assert!(stderr.contains("expected K/N"), "{bad}: {stderr}");
+    }
+    // Merging into a shard's own directory is refused.
+    let stderr = failed(&merge(&shards[0], &shards));
+    assert!(stderr.contains("is the directory of a shard"), "{stderr}");
+}
