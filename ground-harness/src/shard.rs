@@ -205,7 +205,7 @@ impl ShardRecord {
 #[must_use]
 pub fn defining_arguments(arguments: &[String]) -> Vec<String> {
     const WITH_VALUE: [&str; 3] = ["--shard", "--out", "--threads"];
-    const WITHOUT_VALUE: [&str; 2] = ["--resume", "--quiet"];
+    const WITHOUT_VALUE: [&str; 3] = ["--resume", "--quiet", "--work-items"];
     let mut kept = Vec::new();
     let mut iter = arguments.iter();
     while let Some(argument) = iter.next() {

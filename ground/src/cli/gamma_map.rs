@@ -118,6 +118,10 @@ pub struct GammaMapArgs {
     /// files of a single run, byte for byte.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
+    /// Print the number of work items (cells, and trajectories) of the map
+    /// and exit, computing nothing (for sizing cluster jobs).
+    #[arg(long)]
+    pub work_items: bool,
 }
 
 /// The largest number of Monte Carlo samples per check cell.
@@ -272,6 +276,14 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
     let checks = check_cells(&args, &config)?;
     let threshold = check_flag("--threshold", args.threshold, ranges::GAMMA_THRESHOLD)?;
     let map = GammaMap::new(&scenario, config).map_err(map_error)?;
+    if args.work_items {
+        let cells = map.cells().len();
+        println!(
+            "{cells} cells ({} trajectories)",
+            cells * map.nodes_per_cell()
+        );
+        return Ok(());
+    }
     let pool = thread_pool(args.threads)?;
     let report = Report::new(args.out.as_deref(), "gamma-map")?;
     let mode = if args.resume {

@@ -136,6 +136,10 @@ pub struct RunArgs {
     /// the files of a single run, byte for byte.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
+    /// Print the number of work items (samples) of the campaign and exit,
+    /// computing nothing (for sizing cluster jobs).
+    #[arg(long)]
+    pub work_items: bool,
 }
 
 fn sigma(flag: &str, value: Option<f64>, range: ValidRange) -> Result<f64, CliError> {
@@ -295,6 +299,10 @@ pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
     let scenario = args.campaign.scenario.load()?;
     let spec = spec_from_args(&args.campaign, &scenario)?;
     let campaign = Campaign::new(&scenario, spec).map_err(campaign_error)?;
+    if args.run.work_items {
+        println!("{} samples", campaign.spec().samples);
+        return Ok(());
+    }
     let pool = thread_pool(args.run.threads)?;
     let report = Report::new(args.run.out.as_deref(), "monte-carlo")?;
     let mode = if args.run.resume {
