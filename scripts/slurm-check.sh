@@ -7,6 +7,9 @@
 #    shards) submitted as job arrays with a dependent merge job
 #    (scripts/slurm/monte-carlo.sh, gamma-map.sh); their merged files must
 #    equal a single-node run's byte for byte (all but run.json);
+# 3. `ground pipeline --slurm` on the smoke profile: every stage a job
+#    depending on the jobs of the stages it reads; then a second submission
+#    finds every stage up to date and submits nothing.
 # 2. a killed shard: one array task of a larger campaign is killed while it
 #    runs; the merge job never starts (afterok), `ground merge` refuses
 #    naming the shard, and resubmitting only that array index
@@ -33,7 +36,7 @@ if [ "$started" = 1 ]; then
 fi
 eval "$(scripts/slurm/cluster.sh env)"
 
-cargo build --release --quiet -p ground
+cargo build --release --quiet -p ground -p hil-sim
 export GROUND="$PWD/target/release/ground"
 
 fail() {
@@ -132,4 +135,12 @@ resumed="$(sed -n 's/.*(\([0-9]*\) resumed from samples.csv.*/\1/p' "$run/logs/s
 echo "  resubmitted task resumed $resumed samples"
 "$GROUND" monte-carlo "${long[@]}" --quiet --out "$work/single-killed" | tail -n 1
 same_files "$work/single-killed" "$run/merged"
+echo "== ground pipeline --slurm (smoke profile): the stages as dependent jobs"
+"$GROUND" pipeline --profile smoke --slurm --run slurm --out "$work/pipeline" | tee "$work/pipeline-submit.txt"
+report_job="$(sed -n 's/^report *submitted as job \([0-9]*\).*/\1/p' "$work/pipeline-submit.txt")"
+[ -n "$report_job" ] || fail "no report job submitted"
+wait_done "$report_job" 600
+[ -s "$work/pipeline/slurm/report/report.html" ] || fail "the pipeline's report is missing"
+"$GROUND" pipeline --profile smoke --slurm --run slurm --out "$work/pipeline" | tee "$work/pipeline-again.txt"
+[ "$(grep -c 'up to date' "$work/pipeline-again.txt")" = 8 ] || fail "a second --slurm submission should find all 8 stages up to date"
 echo "slurm-check: passed"

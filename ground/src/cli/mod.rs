@@ -13,6 +13,7 @@ mod gamma_map;
 mod min_velocity;
 mod monte_carlo;
 mod nci;
+mod pipeline;
 mod propagate;
 mod rocks;
 mod scenario;
@@ -85,6 +86,12 @@ pub enum Command {
     /// there once, finished, and of the same run (naming any missing,
     /// duplicated or unfinished one).
     Merge(shard::MergeArgs),
+    /// The whole chain for a scenario: γ̃ maps → settle boundaries →
+    /// minimum speeds → point and robust design → Monte Carlo validation →
+    /// flight tables → SIL → report (out/<run>/<stage>/, each stage
+    /// recomputed only when its inputs changed; --quick for reduced
+    /// grids, --slurm to submit the stages as cluster jobs).
+    Pipeline(pipeline::PipelineArgs),
 }
 
 /// Parse the command line and run; errors go to stderr with exit code 1,
@@ -130,6 +137,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Tables(command) => tables::run(command),
         Command::Uplink(command) => uplink::run(command),
         Command::Merge(args) => shard::run(args),
+        Command::Pipeline(args) => pipeline::run(args),
     }
 }
 
