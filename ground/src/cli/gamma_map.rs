@@ -6,7 +6,7 @@
 use super::CliError;
 use super::args::{argument, check_flag, progress_bar, ranges, thread_pool};
 use super::scenario::ScenarioArgs;
-use super::shard::{RunFacts, ShardRun};
+use super::shard::{RunFacts, ShardRun, check_shard_spec};
 use crate::plots::{
     ColourScale, Curve, EllipseOutline, ErrorBarSeries, Figure, HeatMap, HeatMapOptions, MapMarker,
     PointSeries, error_bar_plot, heat_map, scatter_projections_series,
@@ -331,30 +331,22 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
         pool.current_num_threads(),
         computed as f64 / map_time_s.max(1e-9)
     );
-    if let Some(shard_run) = shard_run {
-        RunFacts {
-            command: "gamma-map".into(),
-            threads: pool.current_num_threads(),
-            wall_time_s: started.elapsed().as_secs_f64(),
-            resumed_items: run.resumed as u64,
-            computed_items: run.computed as u64,
-            merged_shards: Vec::new(),
-        }
-        .write(report.root())?;
-        println!("{cost_line}");
-        return shard_run.finish(&report);
-    }
-    let root = report.root().to_path_buf();
-    let derived = pool.install(|| derive(&args, &map, &checks, threshold, report, &run.cells));
-    RunFacts {
+    let facts = || RunFacts {
         command: "gamma-map".into(),
         threads: pool.current_num_threads(),
         wall_time_s: started.elapsed().as_secs_f64(),
         resumed_items: run.resumed as u64,
         computed_items: run.computed as u64,
         merged_shards: Vec::new(),
+    };
+    if let Some(shard_run) = shard_run {
+        facts().write(report.root())?;
+        println!("{cost_line}");
+        return shard_run.finish(&report);
     }
-    .write(&root)?;
+    let root = report.root().to_path_buf();
+    let derived = pool.install(|| derive(&args, &map, &checks, threshold, report, &run.cells));
+    facts().write(&root)?;
     derived?;
     println!("{cost_line}");
     Ok(())
@@ -376,18 +368,12 @@ pub fn merge(args: &GammaMapArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(
     let every_cell = map.cells();
     let mut cells = Vec::with_capacity(every_cell.len());
     for (directory, record) in shards {
-        let spec_path = directory.join(ground_harness::analyses::gamma_map::SPEC_FILE);
-        let found = std::fs::read_to_string(&spec_path).map_err(|source| CliError::Io {
-            path: spec_path.clone(),
-            source,
-        })?;
-        if found != spec_text {
-            return Err(CliError::Other(format!(
-                "{}: not the spec of the map the shards recorded (the scenario or a map option changed since shard {} ran)",
-                spec_path.display(),
-                record.shard
-            )));
-        }
+        check_shard_spec(
+            directory,
+            ground_harness::analyses::gamma_map::SPEC_FILE,
+            &spec_text,
+            record,
+        )?;
         let cells_path = directory.join(ground_harness::analyses::gamma_map::CELLS_FILE);
         let found = map.read_cells_file(&cells_path).map_err(map_error)?;
         let range = record.shard.range_usize(every_cell.len());

@@ -19,7 +19,7 @@ use super::args::{
 };
 use super::figures::body_outlines;
 use super::scenario::ScenarioArgs;
-use super::shard::{RunFacts, ShardRun};
+use super::shard::{RunFacts, ShardRun, check_shard_spec};
 use crate::plots::{
     Figure, Histogram, PointSeries, histogram_with_curve, scatter_projections_series,
 };
@@ -376,18 +376,7 @@ pub fn merge(args: &MonteCarloArgs, shards: &[(PathBuf, ShardRecord)]) -> Result
     let spec_text = campaign.spec_text().map_err(campaign_error)?;
     let mut results = Vec::new();
     for (directory, record) in shards {
-        let spec_path = directory.join(SPEC_FILE);
-        let found = std::fs::read_to_string(&spec_path).map_err(|source| CliError::Io {
-            path: spec_path.clone(),
-            source,
-        })?;
-        if found != spec_text {
-            return Err(CliError::Other(format!(
-                "{}: not the spec of the run the shards recorded (the scenario or a campaign option changed since shard {} ran)",
-                spec_path.display(),
-                record.shard
-            )));
-        }
+        check_shard_spec(directory, SPEC_FILE, &spec_text, record)?;
         let range = record.range();
         let rows = read_samples_from(&directory.join(SAMPLES_FILE), range.start)
             .map_err(campaign_error)?;

@@ -79,6 +79,32 @@ impl ShardRun {
     }
 }
 
+/// Checks that the `spec_file` of the shard in `directory` is, byte for
+/// byte, `expected` (the spec its recorded arguments give now): a scenario
+/// file or an option edited since the shard ran is refused.
+pub fn check_shard_spec(
+    directory: &std::path::Path,
+    spec_file: &str,
+    expected: &str,
+    record: &ShardRecord,
+) -> Result<(), CliError> {
+    let spec_path = directory.join(spec_file);
+    let found = std::fs::read_to_string(&spec_path).map_err(|source| CliError::Io {
+        path: spec_path.clone(),
+        source,
+    })?;
+    if found == expected {
+        Ok(())
+    } else {
+        Err(CliError::Other(format!(
+            "{}: not the spec of the run the shards recorded (the scenario or an option of `ground {}` changed since shard {} ran)",
+            spec_path.display(),
+            record.command,
+            record.shard
+        )))
+    }
+}
+
 /// A shard error as a command error.
 pub fn shard_error(error: ShardError) -> CliError {
     match error {
