@@ -8,7 +8,9 @@
 # cases, every false-GO rate's 95 % upper bound at most 1 − the required
 # settle probability (0.9 here, so 0.1: a GO promises at least that
 # probability of settling), every surrogate error within its table bound.
-# Files in out/sil-check/.
+# The same campaign is then run as 3 shards and merged (`ground merge`),
+# which must give the single run's files byte for byte. Files in
+# out/sil-check/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 samples="${1:-170}"
@@ -37,3 +39,14 @@ echo "== SIL campaign with --check ($samples samples per surface model)"
 "$bin/hil-sim" sil --scenario "$scenario" --tables "$out/tables" \
     --design "$out/design/design.json" --samples "$samples" --quiet --check \
     --out "$out/sil"
+echo "== the same campaign as 3 shards (--shard K/3) merged by ground merge: byte for byte the single run"
+for k in 0 1 2; do
+    "$bin/hil-sim" sil --scenario "$scenario" --tables "$out/tables" \
+        --design "$out/design/design.json" --samples "$samples" --quiet --check \
+        --shard "$k/3" --out "$out/sil-shards/$k" | tail -n 1
+done
+"$ground" merge --out "$out/sil-merged" "$out"/sil-shards/{0,1,2} > "$out/sil-merged.log"
+for file in "$out"/sil/*; do
+    cmp "$file" "$out/sil-merged/$(basename "$file")"
+done
+echo "merged SIL identical to the single run: $(ls "$out/sil" | wc -l) files"

@@ -69,10 +69,48 @@ pub fn run(
     resume: bool,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Vec<SampleRecord>, SilError> {
+    let config = campaign.config();
+    let total = config.samples * config.surfaces.len() as u64;
+    run_range(campaign, spec, directory, resume, 0..total, progress)
+}
+
+/// The campaign's work items in order: (surface, sample index), surface
+/// by surface; a shard holds a contiguous range of them.
+pub fn work_items(config: &crate::sil::SilConfig) -> Vec<(tables::SurfaceModel, u64)> {
+    config
+        .surfaces
+        .iter()
+        .flat_map(|&s| (0..config.samples).map(move |i| (s, i)))
+        .collect()
+}
+
+/// [`run`] for the work items `items` of [`work_items`] only (a shard):
+/// the samples file holds those, and a resumed file must hold no other.
+pub fn run_range(
+    campaign: &Campaign<'_>,
+    spec: &Spec,
+    directory: &Path,
+    resume: bool,
+    items: std::ops::Range<u64>,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<Vec<SampleRecord>, SilError> {
+    let all = work_items(campaign.config());
+    let start = usize::try_from(items.start).unwrap_or(usize::MAX);
+    let end = usize::try_from(items.end).unwrap_or(usize::MAX);
+    let Some(mine) = all.get(start..end) else {
+        return Err(file_error(
+            directory,
+            format!(
+                "work items {items:?} are not a range of the campaign's {}",
+                all.len()
+            ),
+        ));
+    };
+    let mine: BTreeSet<(u16, u64)> = mine.iter().map(|(s, i)| (s.id(), *i)).collect();
     std::fs::create_dir_all(directory).map_err(|e| file_error(directory, e))?;
     let spec_path = directory.join(SPEC_FILE);
     let samples_path = directory.join(SAMPLES_FILE);
-    let spec_text = serde_json::to_string_pretty(spec).unwrap_or_default() + "\n";
+    let spec_text = spec_text(spec);
     let mut records: Vec<SampleRecord> = Vec::new();
     if resume && samples_path.exists() {
         let found = std::fs::read_to_string(&spec_path).map_err(|e| file_error(&spec_path, e))?;
@@ -84,6 +122,21 @@ pub fn run(
             ));
         }
         let (complete, read) = read_complete_records(&samples_path)?;
+        if let Some(other) = read
+            .iter()
+            .find(|r| !mine.contains(&(r.surface.id(), r.index)))
+        {
+            return Err(file_error(
+                &samples_path,
+                format!(
+                    "sample {} of surface {} is not one of this run's work items {}..{} (a row of another shard)",
+                    other.index,
+                    other.surface.id(),
+                    items.start,
+                    items.end
+                ),
+            ));
+        }
         records = read;
         std::fs::write(&samples_path, complete).map_err(|e| file_error(&samples_path, e))?;
     } else {
@@ -99,14 +152,12 @@ pub fn run(
     }
     std::fs::write(&spec_path, &spec_text).map_err(|e| file_error(&spec_path, e))?;
     let done: BTreeSet<(u16, u64)> = records.iter().map(|r| (r.surface.id(), r.index)).collect();
-    let config = campaign.config();
-    let work: Vec<(tables::SurfaceModel, u64)> = config
-        .surfaces
+    let work: Vec<(tables::SurfaceModel, u64)> = all
         .iter()
-        .flat_map(|&s| (0..config.samples).map(move |i| (s, i)))
-        .filter(|(s, i)| !done.contains(&(s.id(), *i)))
+        .copied()
+        .filter(|(s, i)| mine.contains(&(s.id(), *i)) && !done.contains(&(s.id(), *i)))
         .collect();
-    let total = config.samples * config.surfaces.len() as u64;
+    let total = mine.len() as u64;
     let file = std::fs::OpenOptions::new()
         .append(true)
         .open(&samples_path)
@@ -131,13 +182,25 @@ pub fn run(
     records.extend(fresh);
     records.sort_by_key(|r| (r.surface.id(), r.index));
     // The final file in order, byte-identical whatever the thread count.
+    std::fs::write(&samples_path, records_text(&records))
+        .map_err(|e| file_error(&samples_path, e))?;
+    Ok(records)
+}
+
+/// The text of a samples file holding `records`, one JSON line each, in
+/// the order given.
+pub fn records_text(records: &[SampleRecord]) -> String {
     let mut text = String::new();
-    for r in &records {
+    for r in records {
         text += &serde_json::to_string(r).unwrap_or_default();
         text.push('\n');
     }
-    std::fs::write(&samples_path, text).map_err(|e| file_error(&samples_path, e))?;
-    Ok(records)
+    text
+}
+
+/// The text of `spec.json` for `spec`.
+pub fn spec_text(spec: &Spec) -> String {
+    serde_json::to_string_pretty(spec).unwrap_or_default() + "\n"
 }
 
 /// Writes `name` in `directory`.

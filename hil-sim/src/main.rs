@@ -14,10 +14,14 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use ground_harness::analyses::gamma_map::surface_from_name;
+use ground_harness::shard::{Shard, ShardRecord, check_shards, defining_arguments};
 use ground_harness::uplink::LinkFaults;
 use hil_sim::campaign::{self, Spec};
 use hil_sim::sil::{Campaign, SilConfig, TableSet, design_of, fault_cases, summarise};
 use sha2::{Digest, Sha256};
+
+/// The command a SIL shard records in its shard.json.
+const SIL_COMMAND: &str = "hil-sim sil";
 
 /// In-the-loop simulators of the flight core.
 #[derive(Debug, Parser)]
@@ -39,6 +43,22 @@ enum Command {
     /// then the decisions of a SIL campaign re-taken there; every decision
     /// must equal the SIL's and the native flight core's bit for bit.
     Pil(PilArgs),
+    /// Combine the shards of a `sil --shard K/N` run into the files of a
+    /// single run, byte for byte (`ground merge` hands SIL shards here).
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct MergeArgs {
+    /// The shard directories of one `hil-sim sil` run, in any order.
+    #[arg(required = true, value_name = "SHARD_DIR")]
+    shards: Vec<PathBuf>,
+    /// Output directory (default out/sil).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -131,6 +151,17 @@ struct SilArgs {
     /// No progress.
     #[arg(long)]
     quiet: bool,
+    /// Compute only shard K of N of the (surface, sample) work items
+    /// (contiguous blocks, 0 <= K < N): one task of a cluster job array.
+    /// The shard writes samples.jsonl, spec.json and shard.json;
+    /// `ground merge` (or `hil-sim merge`) combines the N shards into the
+    /// files of a single run, byte for byte.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
+    /// Print the number of work items (samples × surface models) and exit,
+    /// computing nothing (for sizing cluster jobs).
+    #[arg(long)]
+    work_items: bool,
 }
 
 fn main() -> ExitCode {
@@ -138,6 +169,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Sil(args) => verdict(sil(args)),
         Command::Pil(args) => verdict(pil(args)),
+        Command::Merge(args) => verdict(merge(args)),
     }
 }
 
@@ -153,6 +185,47 @@ fn verdict(result: Result<bool, String>) -> ExitCode {
 }
 
 fn sil(args: SilArgs) -> Result<bool, String> {
+    sil_or_merge(args, None)
+}
+
+/// `hil-sim merge`: the recorded arguments of the shards re-parsed, then
+/// the SIL's files written from the shards' records.
+fn merge(args: MergeArgs) -> Result<bool, String> {
+    let shards = check_shards(&args.shards).map_err(|e| e.to_string())?;
+    let Some((_, first)) = shards.first() else {
+        return Err("no shard directories given".into());
+    };
+    if first.command != SIL_COMMAND {
+        return Err(format!(
+            "{}: a shard of `{}`, not of `{SIL_COMMAND}` (merge it with `ground merge`)",
+            args.shards
+                .first()
+                .map_or(String::new(), |p| p.display().to_string()),
+            first.command
+        ));
+    }
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/sil"));
+    let mut argv = vec!["hil-sim".to_string(), "sil".to_string()];
+    argv.extend(first.arguments.iter().cloned());
+    argv.extend(["--out".to_string(), out.display().to_string()]);
+    if let Some(threads) = args.threads {
+        argv.extend(["--threads".to_string(), threads.to_string()]);
+    }
+    let cli = Cli::try_parse_from(&argv).map_err(|e| {
+        format!(
+            "the shards' command line `{}` no longer parses: {}",
+            argv.join(" "),
+            e.render().to_string().trim()
+        )
+    })?;
+    match cli.command {
+        Command::Sil(sil_args) => sil_or_merge(sil_args, Some(&shards)),
+        _ => Err(format!("`{}` is not a SIL run", argv.join(" "))),
+    }
+}
+
+/// The SIL campaign of `args`, or (with `shards`) the merge of its shards.
+fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Result<bool, String> {
     let started = Instant::now();
     if !(1..=10_000_000).contains(&args.samples) {
         return Err(format!(
@@ -169,6 +242,10 @@ fn sil(args: SilArgs) -> Result<bool, String> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
+    if args.work_items {
+        println!("{} samples", args.samples * surfaces.len() as u64);
+        return Ok(true);
+    }
     if let Some(rate) = args.max_false_go_rate
         && !(0.0..=1.0).contains(&rate)
     {
@@ -219,16 +296,100 @@ fn sil(args: SilArgs) -> Result<bool, String> {
     };
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/sil"));
     let quiet = args.quiet;
-    let step = (args.samples * config.surfaces.len() as u64 / 20).max(1);
-    let records = pool
-        .install(|| {
-            campaign::run(&campaign, &spec, &out, args.resume, &|done, total| {
-                if !quiet && (done % step == 0 || done == total) {
-                    eprintln!("sil: {done} / {total} samples");
-                }
+    let total = args.samples * config.surfaces.len() as u64;
+    let records = if let Some(shards) = shards {
+        let expected = campaign::spec_text(&spec);
+        let all = campaign::work_items(&config);
+        let mut records = Vec::new();
+        for (directory, record) in shards {
+            let spec_path = directory.join(campaign::SPEC_FILE);
+            let found = std::fs::read_to_string(&spec_path)
+                .map_err(|e| format!("{}: {e}", spec_path.display()))?;
+            if found != expected {
+                return Err(format!(
+                    "{}: not the spec of the run the shards recorded (tables, design or settings changed since shard {} ran)",
+                    spec_path.display(),
+                    record.shard
+                ));
+            }
+            let read = campaign::read_records(&directory.join(campaign::SAMPLES_FILE))
+                .map_err(|e| e.to_string())?;
+            let range = record.shard.range_usize(all.len());
+            let wanted = all.get(range.clone()).unwrap_or(&[]);
+            let keys: Vec<(u16, u64)> = read.iter().map(|r| (r.surface.id(), r.index)).collect();
+            let wanted_keys: Vec<(u16, u64)> = wanted.iter().map(|(s, i)| (s.id(), *i)).collect();
+            if keys != wanted_keys {
+                return Err(format!(
+                    "shard {} in {} holds {} of its {} samples ({}..{}); re-run it with --shard {} --resume",
+                    record.shard,
+                    directory.display(),
+                    keys.iter().filter(|k| wanted_keys.contains(k)).count(),
+                    wanted_keys.len(),
+                    range.start,
+                    range.end,
+                    record.shard
+                ));
+            }
+            records.extend(read);
+        }
+        std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+        let text = |e: hil_sim::sil::SilError| e.to_string();
+        campaign::write(&out, campaign::SPEC_FILE, &expected).map_err(text)?;
+        campaign::write(
+            &out,
+            campaign::SAMPLES_FILE,
+            &campaign::records_text(&records),
+        )
+        .map_err(text)?;
+        records
+    } else {
+        let (items, mut shard_record) = match args.shard {
+            Some(shard) => {
+                let arguments: Vec<String> = std::env::args().skip(2).collect();
+                let record = ShardRecord::new(
+                    SIL_COMMAND,
+                    defining_arguments(&arguments),
+                    shard,
+                    total,
+                    "samples",
+                );
+                std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+                record.write(&out).map_err(|e| e.to_string())?;
+                (shard.range(total), Some(record))
+            }
+            None => (0..total, None),
+        };
+        let step = ((items.end - items.start) / 20).max(1);
+        let records = pool
+            .install(|| {
+                campaign::run_range(
+                    &campaign,
+                    &spec,
+                    &out,
+                    args.resume,
+                    items,
+                    &|done, total| {
+                        if !quiet && (done % step == 0 || done == total) {
+                            eprintln!("sil: {done} / {total} samples");
+                        }
+                    },
+                )
             })
-        })
-        .map_err(|e| e.to_string())?;
+            .map_err(|e| e.to_string())?;
+        if let Some(record) = shard_record.as_mut() {
+            record.complete = true;
+            record.write(&out).map_err(|e| e.to_string())?;
+            let [start, end] = record.items;
+            println!(
+                "shard {} of `{SIL_COMMAND}`: samples {start}..{end} of {total} done in {}, {:.1} s; combine the shards with `ground merge --out DIR SHARD_DIR...`",
+                record.shard,
+                out.display(),
+                started.elapsed().as_secs_f64()
+            );
+            return Ok(true);
+        }
+        records
+    };
     let summary = summarise(&records, &store);
     let navigated: Vec<(Vec<f32>, Option<Vec<f32>>)> = records
         .iter()
@@ -254,7 +415,7 @@ fn sil(args: SilArgs) -> Result<bool, String> {
         .check
         .then(|| campaign::check(&summary, &faults, max_false_go_rate));
     let header = format!(
-        "Tables {} (uploaded through the link frames), design {}, {} samples × {} surface models, seed {}; navigation 3σ {} m, {} mm/s; {:.1} s.",
+        "Tables {} (uploaded through the link frames), design {}, {} samples × {} surface models, seed {}; navigation 3σ {} m, {} mm/s.",
         args.tables.display(),
         args.design.display(),
         args.samples,
@@ -262,7 +423,6 @@ fn sil(args: SilArgs) -> Result<bool, String> {
         args.seed,
         scenario.navigation.position_3sigma_m,
         scenario.navigation.velocity_3sigma_mm_s,
-        started.elapsed().as_secs_f64()
     );
     let text = |e: hil_sim::sil::SilError| e.to_string();
     campaign::write(&out, "samples.csv", &campaign::samples_csv(&records)).map_err(text)?;
@@ -289,7 +449,11 @@ fn sil(args: SilArgs) -> Result<bool, String> {
     let md = campaign::summary_markdown(&summary, &faults, &header, check.as_ref());
     campaign::write(&out, "summary.md", &md).map_err(text)?;
     print!("{md}");
-    println!("files in {}", out.display());
+    println!(
+        "files in {} ({:.1} s)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
     Ok(check.is_none_or(|c| c.failures.is_empty()))
 }
 

@@ -225,6 +225,68 @@ fn the_simulator_adds_nothing_to_the_flight_core_s_decisions() {
 }
 
 #[test]
+fn shards_of_a_campaign_concatenate_to_the_single_run() {
+    let f = fixture();
+    let store = f
+        .tables
+        .upload(ground_harness::uplink::LinkFaults::default(), 1)
+        .unwrap();
+    let config = SilConfig {
+        samples: 4,
+        seed: 3,
+        surfaces: vec![SurfaceModel::Smooth, SurfaceModel::NominalRocks],
+    };
+    let spec = Spec {
+        config: config.clone(),
+        tables: vec!["t".into()],
+        design: "d".into(),
+    };
+    let campaign = Campaign::new(
+        &store,
+        &f.problem,
+        &f.scenario,
+        f.decision,
+        f.config.clone(),
+        config.clone(),
+    )
+    .unwrap();
+    let root = test_support::scratch_dir("hil-sim-shards");
+    let single = campaign::run(&campaign, &spec, &root.join("single"), false, &|_, _| {}).unwrap();
+    let single_text =
+        std::fs::read_to_string(root.join("single").join(campaign::SAMPLES_FILE)).unwrap();
+    assert_eq!(single.len(), 8);
+    let total = campaign::work_items(&config).len() as u64;
+    for count in [1u32, 2, 3, 7] {
+        let mut joined = String::new();
+        for index in 0..count {
+            let shard = ground_harness::shard::Shard { index, count };
+            let dir = root.join(format!("{count}-{index}"));
+            let records = campaign::run_range(
+                &campaign,
+                &spec,
+                &dir,
+                false,
+                shard.range(total),
+                &|_, _| {},
+            )
+            .unwrap();
+            assert_eq!(
+                records.len() as u64,
+                shard.range(total).end - shard.range(total).start
+            );
+            joined.push_str(&std::fs::read_to_string(dir.join(campaign::SAMPLES_FILE)).unwrap());
+        }
+        assert_eq!(joined, single_text, "{count} shards");
+    }
+    // A shard resumed over another shard's rows is refused.
+    let dir = root.join("2-0");
+    let error = campaign::run_range(&campaign, &spec, &dir, true, 4..8, &|_, _| {})
+        .err()
+        .unwrap();
+    assert!(error.to_string().contains("another shard"), "{error}");
+}
+
+#[test]
 fn a_campaign_is_the_same_on_one_and_two_threads_and_resumes() {
     let f = fixture();
     let store = f

@@ -8,7 +8,8 @@
 #                           [--account A] -- ARGUMENTS...
 #   scripts/slurm/submit.sh --resubmit DIR INDICES
 #
-# COMMAND is a campaign of `ground` with --shard (monte-carlo, gamma-map);
+# COMMAND is a campaign with --shard (`ground monte-carlo`, `ground
+# gamma-map`, `hil-sim sil`);
 # ARGUMENTS are that command's own options (the campaign), as for a single
 # run. The shards write DIR/shards/K, the merge DIR/merged (byte for byte
 # the files of a single run), Slurm's logs DIR/logs. The job scripts are
@@ -56,8 +57,8 @@ fi
 command="$1"
 shift
 case "$command" in
-    monte-carlo | gamma-map) ;;
-    *) die "COMMAND $command: expected monte-carlo or gamma-map (the commands with --shard)" ;;
+    monte-carlo | gamma-map | sil) ;;
+    *) die "COMMAND $command: expected monte-carlo, gamma-map or sil (the commands with --shard)" ;;
 esac
 out="" shards=8 cpus=2 mem_per_cpu=1024 time_min="" partition="" account=""
 while [ $# -gt 0 ]; do
@@ -81,14 +82,20 @@ done
 campaign=("$@")
 
 if [ -z "${GROUND:-}" ]; then
-    (cd "$root" && cargo build --release --quiet -p ground)
-    GROUND="$root/target/release/ground"
+    (cd "$root" && cargo build --release --quiet -p ground -p hil-sim)
+    GROUND="${CARGO_TARGET_DIR:-$root/target}/release/ground"
 fi
 [ -x "$GROUND" ] || die "GROUND=$GROUND: not an executable"
+# The SIL is hil-sim's (beside ground); `ground merge` hands its shards there.
+program=("$GROUND" "$command")
+if [ "$command" = sil ]; then
+    program=("$(dirname "$GROUND")/hil-sim" sil)
+    [ -x "${program[0]}" ] || die "${program[0]}: not built (cargo build --release -p hil-sim)"
+fi
 
 # The work size, and from it the time limit.
-items_line="$("$GROUND" "$command" "${campaign[@]}" --work-items)" ||
-    die "the campaign's options are refused by ground $command (above)"
+items_line="$("${program[@]}" "${campaign[@]}" --work-items)" ||
+    die "the campaign's options are refused by ${program[*]} (above)"
 items="${items_line%% *}"
 work="$items_line"
 if [ -z "$time_min" ]; then
@@ -115,7 +122,7 @@ $(printf '#SBATCH %s\n' "${options[@]}")
 # Shard \$SLURM_ARRAY_TASK_ID of $shards of \`ground $command\` ($work); a
 # task run again resumes its shard's finished items.
 set -euo pipefail
-exec $(printf '%q' "$GROUND") $command$quoted \\
+exec $(printf ' %q' "${program[@]}")$quoted \\
     --shard "\$SLURM_ARRAY_TASK_ID/$shards" --out "$dir/shards/\$SLURM_ARRAY_TASK_ID" \\
     --threads "\$SLURM_CPUS_PER_TASK" --resume --quiet
 EOF

@@ -150,6 +150,9 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
     let Some((_, first)) = shards.first().cloned() else {
         return Err(shard_error(ShardError::NoShards));
     };
+    if first.command == "hil-sim sil" {
+        return merge_with_hil_sim(&args);
+    }
     let mut argv = vec!["ground".to_string(), first.command.clone()];
     argv.extend(first.arguments.iter().cloned());
     let out = args
@@ -188,5 +191,36 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             "`ground {}` has no shards to merge",
             first.command
         ))),
+    }
+}
+
+/// SIL shards are `hil-sim`'s: `hil-sim merge` (beside this binary, or
+/// `$GROUND_HIL_SIM`) combines them, with the same arguments.
+fn merge_with_hil_sim(args: &MergeArgs) -> Result<(), CliError> {
+    let me = std::env::current_exe()
+        .map_err(|e| CliError::Other(format!("cannot find the ground binary: {e}")))?;
+    let program = std::env::var_os("GROUND_HIL_SIM").map_or_else(
+        || me.with_file_name(format!("hil-sim{}", std::env::consts::EXE_SUFFIX)),
+        PathBuf::from,
+    );
+    let mut command = std::process::Command::new(&program);
+    command.arg("merge");
+    if let Some(out) = &args.out {
+        command.arg("--out").arg(out);
+    }
+    if let Some(threads) = args.threads {
+        command.arg("--threads").arg(threads.to_string());
+    }
+    command.args(&args.shards);
+    let status = command.status().map_err(|e| {
+        CliError::Other(format!(
+            "SIL shards are merged by hil-sim ({}): {e}; build it with cargo build --release -p hil-sim",
+            program.display()
+        ))
+    })?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(CliError::Other(format!("hil-sim merge failed ({status})")))
     }
 }
