@@ -206,6 +206,8 @@ impl ShardRecord {
 pub fn defining_arguments(arguments: &[String]) -> Vec<String> {
     const WITH_VALUE: [&str; 3] = ["--shard", "--out", "--threads"];
     const WITHOUT_VALUE: [&str; 3] = ["--resume", "--quiet", "--work-items"];
+    // `--check` changes only the exit status of a SIL run; it stays, as a
+    // defining argument, so that the merge gives the same verdict.
     let mut kept = Vec::new();
     let mut iter = arguments.iter();
     while let Some(argument) = iter.next() {

@@ -162,6 +162,28 @@ fn gamma_map_shards_merge_to_the_single_run() {
 
 #[test]
 #[cfg(test)]
+fn design_validation_shards_merge_to_the_single_run() {
+    let root = scratch("design-validate");
+    let point = root.join("point");
+    succeeded(&run(&[
+        "design",
+        "point",
+        "--max-braking-time-h",
+        "1.5",
+        "--max-braking-lead-h",
+        "0.5",
+        "--quiet",
+        "--out",
+        point.to_str().unwrap(),
+    ]));
+    let design = point.join("design.json");
+    let design = design.to_str().unwrap();
+    let command = ["design", "validate", "--designs", design, "--samples", "5"];
+    shards_merge_to_the_single_run(&command, "design-validate-runs");
+}
+
+#[test]
+#[cfg(test)]
 fn missing_duplicated_unfinished_and_foreign_shards_are_named() {
     let root = scratch("refusals");
     let shards = shard_dirs(&root.join("shards"), 3);

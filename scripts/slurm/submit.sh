@@ -9,7 +9,7 @@
 #   scripts/slurm/submit.sh --resubmit DIR INDICES
 #
 # COMMAND is a campaign with --shard (`ground monte-carlo`, `ground
-# gamma-map`, `hil-sim sil`);
+# gamma-map`, `ground design validate` as design-validate, `hil-sim sil`);
 # ARGUMENTS are that command's own options (the campaign), as for a single
 # run. The shards write DIR/shards/K, the merge DIR/merged (byte for byte
 # the files of a single run), Slurm's logs DIR/logs. The job scripts are
@@ -57,8 +57,8 @@ fi
 command="$1"
 shift
 case "$command" in
-    monte-carlo | gamma-map | sil) ;;
-    *) die "COMMAND $command: expected monte-carlo, gamma-map or sil (the commands with --shard)" ;;
+    monte-carlo | gamma-map | sil | design-validate) ;;
+    *) die "COMMAND $command: expected monte-carlo, gamma-map, design-validate or sil (the commands with --shard)" ;;
 esac
 out="" shards=8 cpus=2 mem_per_cpu=1024 time_min="" partition="" account=""
 while [ $# -gt 0 ]; do
@@ -88,10 +88,19 @@ fi
 [ -x "$GROUND" ] || die "GROUND=$GROUND: not an executable"
 # The SIL is hil-sim's (beside ground); `ground merge` hands its shards there.
 program=("$GROUND" "$command")
-if [ "$command" = sil ]; then
-    program=("$(dirname "$GROUND")/hil-sim" sil)
-    [ -x "${program[0]}" ] || die "${program[0]}: not built (cargo build --release -p hil-sim)"
-fi
+# A task run again resumes its shard where the command can; a validation
+# shard (no incremental file) is computed again.
+resume=" --resume"
+case "$command" in
+    sil)
+        program=("$(dirname "$GROUND")/hil-sim" sil)
+        [ -x "${program[0]}" ] || die "${program[0]}: not built (cargo build --release -p hil-sim)"
+        ;;
+    design-validate)
+        program=("$GROUND" design validate)
+        resume=""
+        ;;
+esac
 
 # The work size, and from it the time limit.
 items_line="$("${program[@]}" "${campaign[@]}" --work-items)" ||
@@ -124,7 +133,7 @@ $(printf '#SBATCH %s\n' "${options[@]}")
 set -euo pipefail
 exec $(printf ' %q' "${program[@]}")$quoted \\
     --shard "\$SLURM_ARRAY_TASK_ID/$shards" --out "$dir/shards/\$SLURM_ARRAY_TASK_ID" \\
-    --threads "\$SLURM_CPUS_PER_TASK" --resume --quiet
+    --threads "\$SLURM_CPUS_PER_TASK"$resume --quiet
 EOF
 
 cat > "$dir/slurm/merge.sbatch" << EOF

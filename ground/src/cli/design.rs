@@ -177,6 +177,17 @@ pub struct ValidateArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Compute only shard K of N of the (design, surface model, sample)
+    /// work items (contiguous blocks, 0 <= K < N): one task of a cluster
+    /// job array. The shard writes samples.jsonl, spec.json and
+    /// shard.json; `ground merge` combines the N shards into the files of
+    /// a single run, byte for byte.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<ground_harness::shard::Shard>,
+    /// Print the number of work items (samples × surface models × designs)
+    /// and exit, computing nothing (for sizing cluster jobs).
+    #[arg(long)]
+    pub work_items: bool,
 }
 
 /// The NLP solver on the command line.
@@ -795,7 +806,59 @@ type ValidationRun = (
     Vec<ValidationSample>,
 );
 
+/// The `spec.json` of a validation: what decides its samples (the
+/// scenario, each design file's SHA-256, the uncertainties, samples, seed).
+fn validation_spec_text(
+    scenario: &ground_harness::scenario::Scenario,
+    designs: &[DesignFile],
+    config: &ValidationConfig,
+) -> Result<String, CliError> {
+    let mut digests = Vec::new();
+    for design in designs {
+        let bytes = std::fs::read(&design.path).map_err(|source| CliError::Io {
+            path: design.path.clone(),
+            source,
+        })?;
+        digests.push(crate::provenance::hex(
+            &<sha2::Sha256 as sha2::Digest>::digest(&bytes),
+        ));
+    }
+    let spec = serde_json::json!({
+        "format": "ground design validate, version 1",
+        "designs": digests,
+        "uncertainty": config.uncertainty,
+        "samples": config.samples,
+        "seed": config.seed,
+        "scenario": scenario,
+    });
+    Ok(serde_json::to_string_pretty(&spec).unwrap_or_default() + "\n")
+}
+
+/// One line of a validation shard's `samples.jsonl`.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ValidationLine {
+    design: usize,
+    surface: u16,
+    sample: ValidationSample,
+}
+
 fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
+    validate_or_merge(&args, None)
+}
+
+/// `ground merge` of the shards of a `ground design validate` run.
+pub fn merge_validate(
+    args: &ValidateArgs,
+    shards: &[(PathBuf, ground_harness::shard::ShardRecord)],
+) -> Result<(), CliError> {
+    validate_or_merge(args, Some(shards))
+}
+
+/// The validation of `args`, or (with `shards`) the merge of its shards.
+fn validate_or_merge(
+    args: &ValidateArgs,
+    shards: Option<&[(PathBuf, ground_harness::shard::ShardRecord)]>,
+) -> Result<(), CliError> {
     let scenario = args.scenario.load()?;
     if !(1..=ranges::MAX_SAMPLES).contains(&args.samples) {
         return Err(argument(
@@ -812,6 +875,11 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
         .iter()
         .map(|p| read_design(p))
         .collect::<Result<_, _>>()?;
+    let total = designs.len() as u64 * SURFACE_MODELS.len() as u64 * args.samples;
+    if args.work_items {
+        println!("{total} samples");
+        return Ok(());
+    }
     let map = args
         .map
         .as_deref()
@@ -825,9 +893,62 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
         samples: args.samples,
         seed: args.seed,
     };
+    let spec_text = validation_spec_text(&scenario, &designs, &config)?;
     let pool = thread_pool(args.threads)?;
     let mut report = Report::new(args.out.as_deref(), "design-validate")?;
+    let shard_run = args
+        .shard
+        .map(|shard| {
+            super::shard::ShardRun::start(&report, "design validate", shard, total, "samples")
+        })
+        .transpose()?;
+    let range = args.shard.map_or(0..total, |shard| shard.range(total));
+    let mut merged: Vec<ValidationLine> = Vec::new();
+    if let Some(shards) = shards {
+        for (directory, record) in shards {
+            super::shard::check_shard_spec(directory, "spec.json", &spec_text, record)?;
+            let path = directory.join("samples.jsonl");
+            let text = std::fs::read_to_string(&path).map_err(|source| CliError::Io {
+                path: path.clone(),
+                source,
+            })?;
+            let mut lines = Vec::new();
+            for (n, line) in text.lines().enumerate() {
+                let parsed: ValidationLine = serde_json::from_str(line).map_err(|e| {
+                    CliError::Other(format!("{}: line {}: {e}", path.display(), n + 1))
+                })?;
+                lines.push(parsed);
+            }
+            let expected = record.range();
+            let in_order = lines.iter().enumerate().all(|(k, line)| {
+                let flat = (line.design as u64 * SURFACE_MODELS.len() as u64
+                    + SURFACE_MODELS
+                        .iter()
+                        .position(|s| s.id() == line.surface)
+                        .unwrap_or(usize::MAX) as u64)
+                    * args.samples
+                    + line.sample.index;
+                flat == expected.start + k as u64
+            });
+            if !in_order || lines.len() as u64 != expected.end - expected.start {
+                return Err(CliError::Other(format!(
+                    "shard {} in {} holds {} of its {} samples ({}..{}) or samples of another shard; run it again with --shard {}",
+                    record.shard,
+                    directory.display(),
+                    lines.len(),
+                    expected.end - expected.start,
+                    expected.start,
+                    expected.end,
+                    record.shard
+                )));
+            }
+            merged.extend(lines);
+        }
+        let path = report.path("spec.json");
+        std::fs::write(&path, &spec_text).map_err(|source| CliError::Io { path, source })?;
+    }
     let mut results: Vec<ValidationRun> = Vec::new();
+    let mut shard_lines = String::new();
     let mut first_problem = None;
     let started = Instant::now();
     for (index, design) in designs.iter().enumerate() {
@@ -836,21 +957,72 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
         if first_problem.is_none() {
             first_problem = Some(problem.clone());
         }
-        for surface in SURFACE_MODELS {
-            let bar = super::args::progress_bar(
-                args.quiet,
-                config.samples,
-                format!("{} {}", design.kind, surface_name(surface)),
-            );
-            let samples = pool
-                .install(|| validation.run(&design.decision, &config, surface, &|| bar.inc(1)))
-                .map_err(design_error)?;
-            bar.finish_and_clear();
+        for (surface_index, surface) in SURFACE_MODELS.into_iter().enumerate() {
+            let base = (index * SURFACE_MODELS.len() + surface_index) as u64 * config.samples;
+            let samples = if shards.is_some() {
+                merged
+                    .iter()
+                    .filter(|l| l.design == index && l.surface == surface.id())
+                    .map(|l| l.sample.clone())
+                    .collect()
+            } else {
+                let start = range.start.clamp(base, base + config.samples) - base;
+                let end = range.end.clamp(base, base + config.samples) - base;
+                if start == end {
+                    continue;
+                }
+                let bar = super::args::progress_bar(
+                    args.quiet,
+                    end - start,
+                    format!("{} {}", design.kind, surface_name(surface)),
+                );
+                let samples = pool
+                    .install(|| {
+                        validation.run_range(
+                            &design.decision,
+                            &config,
+                            surface,
+                            start..end,
+                            &|| bar.inc(1),
+                        )
+                    })
+                    .map_err(design_error)?;
+                bar.finish_and_clear();
+                samples
+            };
+            if shard_run.is_some() {
+                for sample in &samples {
+                    let line = ValidationLine {
+                        design: index,
+                        surface: surface.id(),
+                        sample: sample.clone(),
+                    };
+                    shard_lines.push_str(&serde_json::to_string(&line).unwrap_or_default());
+                    shard_lines.push('\n');
+                }
+                continue;
+            }
             let stats = statistics(&problem, &samples);
             results.push((index, surface, stats, samples));
         }
     }
     let wall_time_s = started.elapsed().as_secs_f64();
+    if let Some(shard_run) = shard_run {
+        for (name, text) in [("samples.jsonl", &shard_lines), ("spec.json", &spec_text)] {
+            let path = report.path(name);
+            std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })?;
+        }
+        println!("validation: {:.1} s", wall_time_s);
+        return shard_run.finish(&report);
+    }
+    match shards {
+        None => {
+            let path = report.path("spec.json");
+            std::fs::write(&path, &spec_text).map_err(|source| CliError::Io { path, source })?;
+            println!("validation: {:.1} s", wall_time_s);
+        }
+        Some(shards) => println!("merged {} shards: {} samples", shards.len(), merged.len()),
+    }
     let label = |index: usize| {
         format!(
             "{} ({})",
@@ -861,13 +1033,12 @@ fn run_validate(args: ValidateArgs) -> Result<(), CliError> {
     let mut md = Markdown::new();
     md.title("Design validation by Monte Carlo");
     md.line(format!(
-        "{} samples per design and surface model, true dynamics with bounces, friction and settling, restitution over the scenario's range; deployment position 3σ {} m per axis, Δv magnitude 3σ {} %, pointing 3σ {}° per axis (truncated at 3σ); seed {}; {:.1} s.",
+        "{} samples per design and surface model, true dynamics with bounces, friction and settling, restitution over the scenario's range; deployment position 3σ {} m per axis, Δv magnitude 3σ {} %, pointing 3σ {}° per axis (truncated at 3σ); seed {}.",
         config.samples,
         config.uncertainty.position_3sigma_m,
         config.uncertainty.magnitude_3sigma_percent,
         config.uncertainty.pointing_3sigma_deg,
         config.seed,
-        wall_time_s
     ));
     md.heading("Designs");
     let mut columns = vec![("variable", Align::Left)];

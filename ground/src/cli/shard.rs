@@ -50,7 +50,9 @@ impl ShardRun {
         total_items: u64,
         item_name: &str,
     ) -> Result<ShardRun, CliError> {
-        let arguments: Vec<String> = std::env::args().skip(2).collect();
+        // The program, then the command's words (`design validate`).
+        let words = command.split_whitespace().count();
+        let arguments: Vec<String> = std::env::args().skip(1 + words).collect();
         let record = ShardRecord::new(
             command,
             defining_arguments(&arguments),
@@ -153,12 +155,13 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
     if first.command == "hil-sim sil" {
         return merge_with_hil_sim(&args);
     }
-    let mut argv = vec!["ground".to_string(), first.command.clone()];
+    let mut argv = vec!["ground".to_string()];
+    argv.extend(first.command.split_whitespace().map(ToString::to_string));
     argv.extend(first.arguments.iter().cloned());
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&first.command));
+        .unwrap_or_else(|| PathBuf::from("out").join(first.command.replace(' ', "-")));
     argv.push("--out".into());
     argv.push(out.display().to_string());
     if let Some(threads) = args.threads {
@@ -187,6 +190,9 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
     match cli.command {
         Command::MonteCarlo(ref run) => super::monte_carlo::merge(run, &shards),
         Command::GammaMap(ref run) => super::gamma_map::merge(run, &shards),
+        Command::Design(super::design::DesignCommand::Validate(ref run)) => {
+            super::design::merge_validate(run, &shards)
+        }
         _ => Err(CliError::Other(format!(
             "`ground {}` has no shards to merge",
             first.command

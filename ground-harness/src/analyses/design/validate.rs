@@ -51,7 +51,7 @@ impl Default for ValidationConfig {
 }
 
 /// One sample's result.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ValidationSample {
     /// Its index.
     pub index: u64,
@@ -358,7 +358,20 @@ impl<'a> Validation<'a> {
         surface: SurfaceModel,
         progress: &(dyn Fn() + Sync),
     ) -> Result<Vec<ValidationSample>, DesignError> {
-        (0..config.samples)
+        self.run_range(decision, config, surface, 0..config.samples, progress)
+    }
+
+    /// The samples `indices` of [`Self::run`] only (a shard's), in index
+    /// order.
+    pub fn run_range(
+        &self,
+        decision: &DecisionVector,
+        config: &ValidationConfig,
+        surface: SurfaceModel,
+        indices: std::ops::Range<u64>,
+        progress: &(dyn Fn() + Sync),
+    ) -> Result<Vec<ValidationSample>, DesignError> {
+        indices
             .into_par_iter()
             .map(|index| {
                 let sample = self.sample(decision, config, surface, index);
