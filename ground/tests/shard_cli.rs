@@ -162,6 +162,27 @@ fn gamma_map_shards_merge_to_the_single_run() {
 
 #[test]
 #[cfg(test)]
+fn min_velocity_shards_merge_to_the_single_run() {
+    let command = [
+        "min-velocity",
+        "--latitude-step-deg",
+        "90",
+        "--longitude-step-deg",
+        "120",
+        "--angle-step-deg",
+        "40",
+        "--azimuth-step-deg",
+        "120",
+        "--level",
+        "1",
+        "--sweep-every",
+        "4",
+    ];
+    shards_merge_to_the_single_run(&command, "min-velocity");
+}
+
+#[test]
+#[cfg(test)]
 fn design_validation_shards_merge_to_the_single_run() {
     let root = scratch("design-validate");
     let point = root.join("point");

@@ -9,7 +9,8 @@
 #   scripts/slurm/submit.sh --resubmit DIR INDICES
 #
 # COMMAND is a campaign with --shard (`ground monte-carlo`, `ground
-# gamma-map`, `ground design validate` as design-validate, `hil-sim sil`);
+# gamma-map`, `ground min-velocity`, `ground design validate` as
+# design-validate, `hil-sim sil`);
 # ARGUMENTS are that command's own options (the campaign), as for a single
 # run. The shards write DIR/shards/K, the merge DIR/merged (byte for byte
 # the files of a single run), Slurm's logs DIR/logs. The job scripts are
@@ -57,8 +58,8 @@ fi
 command="$1"
 shift
 case "$command" in
-    monte-carlo | gamma-map | sil | design-validate) ;;
-    *) die "COMMAND $command: expected monte-carlo, gamma-map, design-validate or sil (the commands with --shard)" ;;
+    monte-carlo | gamma-map | min-velocity | sil | design-validate) ;;
+    *) die "COMMAND $command: expected monte-carlo, gamma-map, min-velocity, design-validate or sil (the commands with --shard)" ;;
 esac
 out="" shards=8 cpus=2 mem_per_cpu=1024 time_min="" partition="" account=""
 while [ $# -gt 0 ]; do
@@ -89,7 +90,7 @@ fi
 # The SIL is hil-sim's (beside ground); `ground merge` hands its shards there.
 program=("$GROUND" "$command")
 # A task run again resumes its shard where the command can; a validation
-# shard (no incremental file) is computed again.
+# or minimum-speed shard (no incremental file) is computed again.
 resume=" --resume"
 case "$command" in
     sil)
@@ -100,6 +101,7 @@ case "$command" in
         program=("$GROUND" design validate)
         resume=""
         ;;
+    min-velocity) resume="" ;;
 esac
 
 # The work size, and from it the time limit.

@@ -149,7 +149,7 @@ impl Default for SearchConfig {
 
 /// A bracket `[lo, hi]` of the minimum: `lo` too low (or 0), `hi`
 /// sufficient.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Bracket {
     /// A speed shown too low, or 0 (cm/s).
     pub lo_cm_s: f64,
@@ -404,7 +404,7 @@ pub fn minimum_speed<E>(
 }
 
 /// A touchdown direction and site, without the speed.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Touchdown {
     /// Site latitude (deg).
     pub latitude_deg: f64,
@@ -430,7 +430,7 @@ impl Touchdown {
 }
 
 /// The forward check of one found speed.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ForwardCheck {
     /// Distance of the forward touchdown from the site (m); infinite if the
     /// forward run did not touch down on Dimorphos.
@@ -461,7 +461,7 @@ fn outcome_name<S: serde::Serializer>(
 }
 
 /// The minimum speed of one touchdown, nominal or for a set.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SpeedResult {
     /// The minimum speed (cm/s): the upper end of the final bracket; `None`
     /// if nothing up to the maximum suffices.
@@ -490,7 +490,7 @@ pub struct SpeedResult {
 }
 
 /// Both results of one touchdown.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TouchdownResult {
     /// The touchdown.
     pub touchdown: Touchdown,
@@ -943,9 +943,25 @@ impl MinVelocity {
         sweep: &(dyn Fn(usize, usize) -> bool + Sync),
         on_point: &(dyn Fn() + Sync),
     ) -> Result<Vec<Vec<TouchdownResult>>, MinVelocityError> {
+        self.map_rows(rows, 0, same_as, sweep, on_point)
+    }
+
+    /// [`Self::map`] of the rows `rows` of a larger map whose first is its
+    /// row `first_row` (a shard's; `sweep` sees the map's row numbers):
+    /// each row is searched on its own, so the rows of a map computed in
+    /// pieces equal those computed together.
+    pub fn map_rows(
+        &self,
+        rows: &[Vec<Touchdown>],
+        first_row: usize,
+        same_as: &(dyn Fn(&Touchdown) -> bool + Sync),
+        sweep: &(dyn Fn(usize, usize) -> bool + Sync),
+        on_point: &(dyn Fn() + Sync),
+    ) -> Result<Vec<Vec<TouchdownResult>>, MinVelocityError> {
         rows.par_iter()
             .enumerate()
-            .map(|(r, row)| {
+            .map(|(local, row)| {
+                let r = first_row + local;
                 let mut order = self.node_order.clone();
                 let mut results: Vec<TouchdownResult> = Vec::with_capacity(row.len());
                 for (c, touchdown) in row.iter().enumerate() {

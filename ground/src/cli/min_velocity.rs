@@ -101,6 +101,18 @@ pub struct MinVelocityArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Compute only shard K of N of the maps' rows (latitude rows of the
+    /// surface map, then impact-angle rows of the direction map; each row
+    /// is searched in order, so rows are the work items; contiguous blocks,
+    /// 0 <= K < N): one task of a cluster job array. The shard writes
+    /// rows.jsonl, spec.json and shard.json; `ground merge` combines the N
+    /// shards into the files of a single run, byte for byte.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<ground_harness::shard::Shard>,
+    /// Print the number of work items (rows, and points) and exit,
+    /// computing nothing (for sizing cluster jobs).
+    #[arg(long)]
+    pub work_items: bool,
 }
 
 fn velocity_error(error: MinVelocityError) -> CliError {
@@ -275,8 +287,112 @@ impl MapRun {
     }
 }
 
+/// One line of a shard's `rows.jsonl`: one map row's results.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RowLine {
+    map: usize,
+    row: usize,
+    results: Vec<TouchdownResult>,
+}
+
+/// The `spec.json` of a run: what decides its results (the scenario, the
+/// search settings, the maps' axes and fixed angles, the sweep).
+fn spec_text(
+    scenario: &ground_harness::scenario::Scenario,
+    config: &SearchConfig,
+    plans: &[MapPlan],
+    sweep_every: usize,
+) -> String {
+    let maps: Vec<serde_json::Value> = plans
+        .iter()
+        .map(|plan| {
+            serde_json::json!({
+                "rows": plan.row_axis.0,
+                "columns": plan.column_axis.0,
+                "first": plan.rows.first().and_then(|r| r.first()),
+            })
+        })
+        .collect();
+    let spec = serde_json::json!({
+        "format": "ground min-velocity, version 1",
+        "window_h": config.window_h,
+        "tolerance_cm_s": config.tolerance_cm_s,
+        "max_speed_cm_s": config.max_speed_cm_s,
+        "set_level": config.set_level,
+        "deployment_distance_m": config.deployment_distance_m,
+        "sweep_every": sweep_every,
+        "maps": maps,
+        "scenario": scenario,
+    });
+    serde_json::to_string_pretty(&spec).unwrap_or_default() + "\n"
+}
+
 /// Run `ground min-velocity`.
 pub fn run(args: MinVelocityArgs) -> Result<(), CliError> {
+    velocity_or_merge(&args, None)
+}
+
+/// `ground merge` of the shards of a `ground min-velocity` run.
+pub fn merge(
+    args: &MinVelocityArgs,
+    shards: &[(PathBuf, ground_harness::shard::ShardRecord)],
+) -> Result<(), CliError> {
+    velocity_or_merge(args, Some(shards))
+}
+
+/// The rows of the shards, by (map, row), checked against each shard's
+/// range of the flattened rows.
+fn read_shard_rows(
+    shards: &[(PathBuf, ground_harness::shard::ShardRecord)],
+    spec: &str,
+    row_counts: &[usize],
+) -> Result<std::collections::BTreeMap<(usize, usize), Vec<TouchdownResult>>, CliError> {
+    let flat: Vec<(usize, usize)> = row_counts
+        .iter()
+        .enumerate()
+        .flat_map(|(m, &n)| (0..n).map(move |r| (m, r)))
+        .collect();
+    let mut rows = std::collections::BTreeMap::new();
+    for (directory, record) in shards {
+        super::shard::check_shard_spec(directory, "spec.json", spec, record)?;
+        let path = directory.join("rows.jsonl");
+        let text = std::fs::read_to_string(&path).map_err(|source| CliError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let mut found = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            let parsed: RowLine = serde_json::from_str(line)
+                .map_err(|e| CliError::Other(format!("{}: line {}: {e}", path.display(), n + 1)))?;
+            found.push(parsed);
+        }
+        let range = record.shard.range_usize(flat.len());
+        let expected = flat.get(range.clone()).unwrap_or(&[]);
+        let keys: Vec<(usize, usize)> = found.iter().map(|l| (l.map, l.row)).collect();
+        if keys != expected {
+            return Err(CliError::Other(format!(
+                "shard {} in {} holds {} of its {} rows ({}..{}) or rows of another shard; run it again with --shard {}",
+                record.shard,
+                directory.display(),
+                keys.iter().filter(|k| expected.contains(k)).count(),
+                expected.len(),
+                range.start,
+                range.end,
+                record.shard
+            )));
+        }
+        for line in found {
+            rows.insert((line.map, line.row), line.results);
+        }
+    }
+    Ok(rows)
+}
+
+/// The run of `args`, or (with `shards`) the merge of its shards.
+fn velocity_or_merge(
+    args: &MinVelocityArgs,
+    shards: Option<&[(PathBuf, ground_harness::shard::ShardRecord)]>,
+) -> Result<(), CliError> {
     let scenario = args.scenario.load()?;
     if args.level > MAX_LEVEL {
         return Err(argument(
@@ -300,46 +416,128 @@ pub fn run(args: MinVelocityArgs) -> Result<(), CliError> {
         set_level: (!args.nominal_only).then_some(args.level),
         deployment_distance_m: args.deployment_distance_m,
     };
-    let plans = plans(&args)?;
+    let plans = plans(args)?;
+    let row_counts: Vec<usize> = plans.iter().map(|p| p.rows.len()).collect();
+    let total_rows: usize = row_counts.iter().sum();
+    if args.work_items {
+        let points: usize = plans.iter().flat_map(|p| &p.rows).map(Vec::len).sum();
+        println!("{total_rows} rows ({points} points)");
+        return Ok(());
+    }
+    let spec = spec_text(&scenario, &config, &plans, args.sweep_every);
     let analysis = MinVelocity::new(&scenario, config).map_err(velocity_error)?;
     let pool = thread_pool(args.threads)?;
     let mut report = Report::new(args.out.as_deref(), "min-velocity")?;
+    let mut merged = match shards {
+        Some(shards) => Some(read_shard_rows(shards, &spec, &row_counts)?),
+        None => None,
+    };
+    let shard_run = args
+        .shard
+        .map(|shard| {
+            super::shard::ShardRun::start(&report, "min-velocity", shard, total_rows as u64, "rows")
+        })
+        .transpose()?;
+    let range = args
+        .shard
+        .map_or(0..total_rows, |shard| shard.range_usize(total_rows));
     let sweep_every = args.sweep_every;
     let mut runs = Vec::new();
-    for plan in plans {
-        let points: usize = plan.rows.iter().map(Vec::len).sum();
-        let bar = progress_bar(
-            args.quiet,
-            points as u64,
-            match plan.kind {
-                MapKind::Surface => "sites",
-                MapKind::Direction => "directions",
-            },
+    let mut shard_lines = String::new();
+    let mut offset = 0;
+    for (map_index, plan) in plans.into_iter().enumerate() {
+        let count = plan.rows.len();
+        let (lo, hi) = (
+            range.start.clamp(offset, offset + count) - offset,
+            range.end.clamp(offset, offset + count) - offset,
         );
-        let columns = plan.column_axis.0.len();
-        let same_as: Box<dyn Fn(&Touchdown) -> bool + Sync> = match plan.kind {
-            MapKind::Surface => Box::new(|t: &Touchdown| t.latitude_deg.abs() == 90.0),
-            MapKind::Direction => Box::new(|t: &Touchdown| t.impact_angle_deg == 0.0),
-        };
-        let sweep = move |r: usize, c: usize| {
-            sweep_every > 0 && (r * columns + c).is_multiple_of(sweep_every)
-        };
+        offset += count;
         let started = Instant::now();
-        let results = pool.install(|| analysis.map(&plan.rows, &*same_as, &sweep, &|| bar.inc(1)));
-        bar.finish_and_clear();
-        let results = results.map_err(velocity_error)?;
+        let results = if let Some(rows) = merged.as_mut() {
+            (0..count)
+                .map(|r| rows.remove(&(map_index, r)).unwrap_or_default())
+                .collect()
+        } else {
+            if lo == hi {
+                continue;
+            }
+            let part = plan.rows.get(lo..hi).unwrap_or(&[]);
+            let points: usize = part.iter().map(Vec::len).sum();
+            let bar = progress_bar(
+                args.quiet,
+                points as u64,
+                match plan.kind {
+                    MapKind::Surface => "sites",
+                    MapKind::Direction => "directions",
+                },
+            );
+            let columns = plan.column_axis.0.len();
+            let same_as: Box<dyn Fn(&Touchdown) -> bool + Sync> = match plan.kind {
+                MapKind::Surface => Box::new(|t: &Touchdown| t.latitude_deg.abs() == 90.0),
+                MapKind::Direction => Box::new(|t: &Touchdown| t.impact_angle_deg == 0.0),
+            };
+            let sweep = move |r: usize, c: usize| {
+                sweep_every > 0 && (r * columns + c).is_multiple_of(sweep_every)
+            };
+            let results =
+                pool.install(|| analysis.map_rows(part, lo, &*same_as, &sweep, &|| bar.inc(1)));
+            bar.finish_and_clear();
+            results.map_err(velocity_error)?
+        };
+        if shard_run.is_some() {
+            for (k, row) in results.into_iter().enumerate() {
+                let line = RowLine {
+                    map: map_index,
+                    row: lo + k,
+                    results: row,
+                };
+                shard_lines.push_str(&serde_json::to_string(&line).unwrap_or_default());
+                shard_lines.push('\n');
+            }
+            continue;
+        }
         runs.push(MapRun {
             plan,
             results,
             wall_time_s: started.elapsed().as_secs_f64(),
         });
     }
+    if let Some(shard_run) = shard_run {
+        for (name, text) in [("rows.jsonl", &shard_lines), ("spec.json", &spec)] {
+            let path = report.path(name);
+            std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })?;
+        }
+        return shard_run.finish(&report);
+    }
+    let path = report.path("spec.json");
+    std::fs::write(&path, &spec).map_err(|source| CliError::Io { path, source })?;
+    report.register("spec.json");
     for run in &runs {
         write_csv(&mut report, run)?;
         plot(&mut report, run, &analysis)?;
     }
-    let summary = summary(&analysis, &runs, pool.current_num_threads(), &report);
-    report.finish(&summary)
+    let summary = summary(&analysis, &runs, &report);
+    report.finish(&summary)?;
+    for run in &runs {
+        let trajectories = run.trajectories();
+        match shards {
+            Some(shards) => println!(
+                "merged {} shards: {} map, {} points",
+                shards.len(),
+                run.name(),
+                run.all().count()
+            ),
+            None => println!(
+                "{} map: {} backward trajectories in {:.1} s on {} thread(s) = {:.0} trajectories/s",
+                run.name(),
+                trajectories,
+                run.wall_time_s,
+                pool.current_num_threads(),
+                trajectories as f64 / run.wall_time_s.max(1e-9)
+            ),
+        }
+    }
+    Ok(())
 }
 
 fn number(v: Option<f64>, precision: usize) -> String {
@@ -605,7 +803,7 @@ fn forward_lines(md: &mut Markdown, kind: MapKind, label: &str, f: &ForwardSumma
     }
 }
 
-fn summary(analysis: &MinVelocity, runs: &[MapRun], threads: usize, report: &Report) -> String {
+fn summary(analysis: &MinVelocity, runs: &[MapRun], report: &Report) -> String {
     let config = analysis.config();
     let mut md = Markdown::new();
     md.title("ground min-velocity");
@@ -643,14 +841,11 @@ fn summary(analysis: &MinVelocity, runs: &[MapRun], threads: usize, report: &Rep
         });
         let points = run.all().count();
         md.bullet(format!(
-            "{} points ({} × {}); {} backward trajectories in {:.1} s on {} thread(s) = {:.0} trajectories/s",
+            "{} points ({} × {}); {} backward trajectories (wall time and threads: stdout)",
             points,
             run.plan.row_axis.0.len(),
             run.plan.column_axis.0.len(),
             trajectories,
-            run.wall_time_s,
-            threads,
-            trajectories as f64 / run.wall_time_s.max(1e-9)
         ));
         if run.plan.kind == MapKind::Surface {
             let t = run.plan.rows.first().and_then(|r| r.first());

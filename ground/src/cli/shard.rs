@@ -190,6 +190,7 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
     match cli.command {
         Command::MonteCarlo(ref run) => super::monte_carlo::merge(run, &shards),
         Command::GammaMap(ref run) => super::gamma_map::merge(run, &shards),
+        Command::MinVelocity(ref run) => super::min_velocity::merge(run, &shards),
         Command::Design(super::design::DesignCommand::Validate(ref run)) => {
             super::design::merge_validate(run, &shards)
         }
