@@ -54,7 +54,7 @@ fn title(stage: StageName) -> &'static str {
     }
 }
 
-/// A stage's `summary.md` with its headings moved two levels down and its
+/// A stage's `summary.md` with its headings moved one level down and its
 /// title line dropped (the report gives the section its own title).
 fn demoted_summary(dir: &Path) -> Option<String> {
     let text = std::fs::read_to_string(dir.join("summary.md")).ok()?;
@@ -70,7 +70,7 @@ fn demoted_summary(dir: &Path) -> Option<String> {
         if let Some(rest) = line.strip_prefix("# ") {
             let _ = writeln!(out, "*{}*", rest.trim());
         } else if line.starts_with('#') {
-            let _ = writeln!(out, "##{line}");
+            let _ = writeln!(out, "#{line}");
         } else {
             let _ = writeln!(out, "{line}");
         }
