@@ -156,9 +156,18 @@ impl ShardRecord {
     /// item range is the one its shard number gives.
     pub fn read(directory: &Path) -> Result<ShardRecord, ShardError> {
         let path = directory.join(SHARD_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|source| ShardError::Io {
-            path: path.clone(),
-            source,
+        let text = std::fs::read_to_string(&path).map_err(|source| {
+            if source.kind() == std::io::ErrorKind::NotFound {
+                ShardError::Record {
+                    path: path.clone(),
+                    message: "missing: not a shard directory, or a shard that never started (run it with --shard K/N --out into that directory)".into(),
+                }
+            } else {
+                ShardError::Io {
+                    path: path.clone(),
+                    source,
+                }
+            }
         })?;
         let record: ShardRecord = serde_json::from_str(&text).map_err(|e| ShardError::Record {
             path: path.clone(),

@@ -145,6 +145,8 @@ fn bad_arguments_are_named() {
         (vec!["--run", "../x"], "--run"),
         (vec!["--run", ""], "--run"),
         (vec!["--slurm", "--stage", "maps"], "--stage"),
+        (vec!["--sil-samples", "0"], "--sil-samples"),
+        (vec!["--validation-samples", "0"], "--validation-samples"),
     ] {
         let mut all = vec![
             "pipeline",

@@ -670,6 +670,27 @@ pub fn run(args: PipelineArgs) -> Result<(), CliError> {
             "a name of letters, digits, '-', '_' and '.' (not starting with '.')",
         ));
     }
+    if let Some(n) = args.sil_samples
+        && !(1..=10_000_000).contains(&n)
+    {
+        return Err(super::args::argument(
+            "--sil-samples",
+            n,
+            "1 to 10000000 samples per surface model",
+        ));
+    }
+    if let Some(n) = args.validation_samples
+        && !(1..=super::args::ranges::MAX_SAMPLES).contains(&n)
+    {
+        return Err(super::args::argument(
+            "--validation-samples",
+            n,
+            &format!(
+                "1 to {} samples per design and surface model",
+                super::args::ranges::MAX_SAMPLES
+            ),
+        ));
+    }
     if args.slurm && args.stage.is_some() {
         return Err(CliError::Argument(
             "--slurm submits every stage that is not up to date; --stage runs one (they do not go together)".into(),
