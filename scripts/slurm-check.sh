@@ -7,9 +7,11 @@
 #    shards) submitted as job arrays with a dependent merge job
 #    (scripts/slurm/monte-carlo.sh, gamma-map.sh); their merged files must
 #    equal a single-node run's byte for byte (all but run.json);
-# 3. `ground pipeline --slurm` on the smoke profile: every stage a job
-#    depending on the jobs of the stages it reads; then a second submission
-#    finds every stage up to date and submits nothing.
+# 3. `ground pipeline --slurm --slurm-shards 2` on the smoke profile:
+#    every stage a job depending on the jobs of the stages it reads, the
+#    campaign stages job arrays of shards with a merge; a second submission
+#    finds every stage up to date and submits nothing, and the same
+#    pipeline computed here in one piece gives the same files.
 # 2. a killed shard: one array task of a larger campaign is killed while it
 #    runs; the merge job never starts (afterok), `ground merge` refuses
 #    naming the shard, and resubmitting only that array index
@@ -135,12 +137,25 @@ resumed="$(sed -n 's/.*(\([0-9]*\) resumed from samples.csv.*/\1/p' "$run/logs/s
 echo "  resubmitted task resumed $resumed samples"
 "$GROUND" monte-carlo "${long[@]}" --quiet --out "$work/single-killed" | tail -n 1
 same_files "$work/single-killed" "$run/merged"
-echo "== ground pipeline --slurm (smoke profile): the stages as dependent jobs"
-"$GROUND" pipeline --profile smoke --slurm --run slurm --out "$work/pipeline" | tee "$work/pipeline-submit.txt"
+echo "== ground pipeline --slurm (smoke profile): the stages as dependent jobs, the campaign stages as job arrays of 2 shards with a merge"
+"$GROUND" pipeline --profile smoke --slurm --slurm-shards 2 --run slurm --out "$work/pipeline" | tee "$work/pipeline-submit.txt"
 report_job="$(sed -n 's/^report *submitted as job \([0-9]*\).*/\1/p' "$work/pipeline-submit.txt")"
 [ -n "$report_job" ] || fail "no report job submitted"
 wait_done "$report_job" 600
 [ -s "$work/pipeline/slurm/report/report.html" ] || fail "the pipeline's report is missing"
 "$GROUND" pipeline --profile smoke --slurm --run slurm --out "$work/pipeline" | tee "$work/pipeline-again.txt"
 [ "$(grep -c 'up to date' "$work/pipeline-again.txt")" = 8 ] || fail "a second --slurm submission should find all 8 stages up to date"
+# The same stages computed here, in one piece: the same files (the
+# report aside, which shows the stages' wall times).
+digests() {
+    for stage in maps min-speed design-point design-robust validation tables sil; do
+        echo "$stage $(sed -n 's/.*"outputs_digest": "\([0-9a-f]*\)".*/\1/p' "$work/pipeline/slurm/$stage/stage.json")"
+    done
+}
+digests > "$work/digests-slurm.txt"
+"$GROUND" pipeline --profile smoke --run slurm --out "$work/pipeline" --threads 2 --force > /dev/null
+digests > "$work/digests-local.txt"
+diff "$work/digests-slurm.txt" "$work/digests-local.txt" ||
+    fail "the sharded Slurm pipeline's stage files differ from a single-node run's"
+echo "  every stage's files identical to a single-node pipeline's"
 echo "slurm-check: passed"

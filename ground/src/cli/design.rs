@@ -400,7 +400,7 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
         .map_err(design_error)?;
         results.push((config, design, started.elapsed().as_secs_f64()));
     }
-    let (config, design, wall_time_s) = &results[0];
+    let (config, design, _) = &results[0];
     let document = serde_json::json!({
         "format": "ground-design",
         "version": DESIGN_FILE_VERSION,
@@ -467,23 +467,47 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
         ("evaluations (all starts)", Align::Right),
         ("total Δv (cm/s)", Align::Right),
         ("status", Align::Left),
-        ("wall time (s)", Align::Right),
     ]);
-    for (_, design, wall_time_s) in &results {
+    for (_, design, _) in &results {
         solvers.row([
             design.report.solver.as_str().to_string(),
             design.report.iterations.to_string(),
             design.total_evaluations.to_string(),
             format!("{:.6}", design.decision.total_delta_v_cm_s()),
             design.report.status.clone(),
-            format!("{wall_time_s:.1}"),
         ]);
     }
     md.table(&solvers);
-    md.line(format!(
-        "An evaluation is one backward shooting (two backward arcs and a Newton solve of about 4 propagations per iteration). Wall time of the first: {wall_time_s:.1} s."
-    ));
-    report.finish(&md.finish())
+    md.line(
+        "An evaluation is one backward shooting (two backward arcs and a Newton solve of about 4 propagations per iteration). Wall times: stdout and run.json.",
+    );
+    let times: Vec<serde_json::Value> = results
+        .iter()
+        .map(|(_, design, wall_time_s)| {
+            serde_json::json!({"solver": design.report.solver.as_str(), "wall_time_s": wall_time_s})
+        })
+        .collect();
+    write_run_json(
+        &report,
+        &serde_json::json!({"command": "design point", "solvers": times}),
+    )?;
+    report.finish(&md.finish())?;
+    for (_, design, wall_time_s) in &results {
+        println!(
+            "{}: {} evaluations in {wall_time_s:.1} s",
+            design.report.solver.as_str(),
+            design.total_evaluations
+        );
+    }
+    Ok(())
+}
+
+/// Writes `run.json` (how the run was carried out: wall times; never part
+/// of the results) in the report's directory.
+fn write_run_json(report: &Report, facts: &serde_json::Value) -> Result<(), CliError> {
+    let path = report.path("run.json");
+    let text = serde_json::to_string_pretty(facts).unwrap_or_default() + "\n";
+    std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })
 }
 
 /// Most Sobol' samples of the robust design's statistics (2²⁰: the
@@ -720,13 +744,17 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
             "failed_nodes": design.start_chain.failed_nodes,
         },
         "nominal_flight": format!("{:?}", design.nominal),
-        "wall_time_s": wall_time_s,
     });
+    write_run_json(
+        &report,
+        &serde_json::json!({"command": "design robust", "wall_time_s": wall_time_s}),
+    )?;
+    println!("robust design: {wall_time_s:.1} s");
     report.json("design.json", &document)?;
     let mut md = Markdown::new();
     md.title("Robust design");
     md.line(format!(
-        "NLP statistics from {}; segment 1 level {} ({} nodes), segment 2 level {} ({} nodes), {} Sobol' samples; {} iterations, {} evaluations, status {}, {:.1} s.",
+        "NLP statistics from {}; segment 1 level {} ({} nodes), segment 2 level {} ({} nodes), {} Sobol' samples; {} iterations, {} evaluations, status {}.",
         match config.statistics {
             StatisticsSource::Chain => "the NCI chain",
             StatisticsSource::Direct => "direct propagation of the Sobol' samples (Monte Carlo in the loop)",
@@ -739,7 +767,6 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
         design.report.iterations,
         design.report.evaluations,
         design.report.status,
-        wall_time_s
     ));
     md.line(format!(
         "Constraints: |E[r] − r_target| < {} m, E[|v|] < {} cm/s ({speed_limit_source}), E[θ] < {}°.",

@@ -6,7 +6,8 @@
 //! A stage is a command line of `ground` (or `hil-sim`), run as a child
 //! process with its output in `<stage>/stage.log`; the report is drawn in
 //! this process. A stage's inputs digest is the SHA-256 of its name, its
-//! command line (with the run directory written `<run>`), the resolved
+//! command line (with the run directory written `<run>`, without
+//! `--threads`, which changes no result), the resolved
 //! scenario, the program's version and source revision, and the outputs
 //! digests of the stages it reads; its outputs digest is the SHA-256 of
 //! every file it wrote (but `run.json`, whose wall times change from run to
@@ -136,6 +137,16 @@ pub struct PipelineArgs {
     /// scripts/slurm/).
     #[arg(long)]
     pub slurm: bool,
+    /// With --slurm: the campaign stages (maps, min-speed, validation, sil)
+    /// as a job array of this many shards and a merge job (1: one job per
+    /// stage).
+    #[arg(long, default_value_t = 4)]
+    pub slurm_shards: u32,
+    /// The merge job of a sharded stage under --slurm (with --stage):
+    /// `ground merge` of the stage's N shards in <run>/<stage>.shards/,
+    /// then the stage's record.
+    #[arg(long, requires = "stage", value_name = "N")]
+    pub from_shards: Option<u32>,
     /// Worker threads of each stage (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -161,6 +172,8 @@ struct Stage {
     arguments: Vec<String>,
     reads: Vec<StageName>,
     resumable: bool,
+    /// Its command takes --shard K/N.
+    shardable: bool,
 }
 
 /// The record of a finished stage (`<stage>/stage.json`).
@@ -195,6 +208,11 @@ impl Run {
         self.root.join(stage.as_str())
     }
 
+    /// Where the shards of a stage run under `--slurm` go.
+    fn shards_dir(&self, stage: StageName) -> PathBuf {
+        self.root.join(format!("{}.shards", stage.as_str()))
+    }
+
     fn stage(&self, name: StageName) -> Result<&Stage, CliError> {
         self.stages
             .iter()
@@ -208,14 +226,13 @@ fn strings(items: &[&str]) -> Vec<String> {
 }
 
 /// The stages of a run in `root` for `args`.
-fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
+fn plan(args: &PipelineArgs, profile: Profile, root: &Path, threads: Option<usize>) -> Vec<Stage> {
     let dir = |s: StageName| root.join(s.as_str()).display().to_string();
     let mut common = Vec::new();
     if let Some(scenario) = &args.scenario.scenario {
         common.extend(["--scenario".to_string(), scenario.clone()]);
     }
-    let threads: Vec<String> = args
-        .threads
+    let threads: Vec<String> = threads
         .map(|t| vec!["--threads".to_string(), t.to_string()])
         .unwrap_or_default();
     // Every stage but the point design (one thread) takes --threads.
@@ -341,6 +358,7 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
             ),
             reads: vec![],
             resumable: true,
+            shardable: true,
         },
         Stage {
             name: StageName::MinSpeed,
@@ -348,6 +366,7 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
             arguments: with(strings(&["min-velocity"]), min_speed, StageName::MinSpeed),
             reads: vec![],
             resumable: false,
+            shardable: true,
         },
         Stage {
             name: StageName::DesignPoint,
@@ -364,6 +383,7 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
             ),
             reads: vec![StageName::Maps],
             resumable: false,
+            shardable: false,
         },
         Stage {
             name: StageName::DesignRobust,
@@ -382,6 +402,7 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
             ),
             reads: vec![StageName::Maps, StageName::DesignPoint],
             resumable: false,
+            shardable: false,
         },
         Stage {
             name: StageName::Validation,
@@ -408,6 +429,7 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
                 StageName::DesignRobust,
             ],
             resumable: false,
+            shardable: true,
         },
         Stage {
             name: StageName::Tables,
@@ -428,6 +450,7 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
             ),
             reads: vec![StageName::Maps, StageName::DesignPoint],
             resumable: false,
+            shardable: false,
         },
         Stage {
             name: StageName::Sil,
@@ -449,6 +472,7 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
             ),
             reads: vec![StageName::DesignPoint, StageName::Tables],
             resumable: true,
+            shardable: true,
         },
         Stage {
             name: StageName::Report,
@@ -460,6 +484,7 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path) -> Vec<Stage> {
                 .filter(|s| *s != StageName::Report)
                 .collect(),
             resumable: false,
+            shardable: false,
         },
     ]
 }
@@ -516,7 +541,13 @@ fn inputs_digest(run: &Run, stage: &Stage) -> Result<String, CliError> {
         hasher.update(bytes);
     };
     field(stage.name.as_str().as_bytes());
-    for argument in &stage.arguments {
+    // The thread count changes no result: it is left out.
+    let mut arguments = stage.arguments.iter();
+    while let Some(argument) = arguments.next() {
+        if argument == "--threads" {
+            arguments.next();
+            continue;
+        }
         field(argument.replace(&root, "<run>").as_bytes());
     }
     field(run.scenario_json.as_bytes());
@@ -582,8 +613,15 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> CliError + '_ {
     }
 }
 
-/// Runs `stage` unless it is up to date (or `force`).
-fn run_stage(run: &Run, stage: &Stage, force: bool) -> Result<Outcome, CliError> {
+/// Runs `stage` unless it is up to date (or `force`); with `from_shards`,
+/// merges its N shards (computed by a job array) instead of running its
+/// command.
+fn run_stage(
+    run: &Run,
+    stage: &Stage,
+    force: bool,
+    from_shards: Option<u32>,
+) -> Result<Outcome, CliError> {
     let inputs = inputs_digest(run, stage)?;
     if !force && up_to_date(run, stage, &inputs) {
         return Ok(Outcome::UpToDate);
@@ -591,6 +629,7 @@ fn run_stage(run: &Run, stage: &Stage, force: bool) -> Result<Outcome, CliError>
     let dir = run.dir(stage.name);
     let pending = dir.join(PENDING);
     let resume = stage.resumable
+        && from_shards.is_none()
         && !force
         && std::fs::read_to_string(&pending).is_ok_and(|text| text.trim() == inputs);
     if !resume && dir.exists() {
@@ -605,11 +644,26 @@ fn run_stage(run: &Run, stage: &Stage, force: bool) -> Result<Outcome, CliError>
         report::write(run, &dir)?;
         command_line.push("ground pipeline (report)".into());
     } else {
-        let program = program_path(stage.program)?;
-        let mut arguments = stage.arguments.clone();
-        if resume {
-            arguments.push("--resume".into());
-        }
+        let (program, arguments) = match from_shards {
+            Some(count) => {
+                let mut arguments = vec![
+                    "merge".to_string(),
+                    "--out".to_string(),
+                    dir.display().to_string(),
+                ];
+                let shards = run.shards_dir(stage.name);
+                arguments
+                    .extend((0..count).map(|k| shards.join(k.to_string()).display().to_string()));
+                (program_path(Program::Ground)?, arguments)
+            }
+            None => {
+                let mut arguments = stage.arguments.clone();
+                if resume {
+                    arguments.push("--resume".into());
+                }
+                (program_path(stage.program)?, arguments)
+            }
+        };
         let log_path = dir.join(LOG);
         let log = std::fs::File::create(&log_path).map_err(io(&log_path))?;
         let log_err = log.try_clone().map_err(io(&log_path))?;
@@ -691,6 +745,13 @@ pub fn run(args: PipelineArgs) -> Result<(), CliError> {
             ),
         ));
     }
+    if args.slurm_shards == 0 || args.slurm_shards > ground_harness::shard::MAX_SHARDS {
+        return Err(super::args::argument(
+            "--slurm-shards",
+            args.slurm_shards,
+            &format!("1 to {} shards", ground_harness::shard::MAX_SHARDS),
+        ));
+    }
     if args.slurm && args.stage.is_some() {
         return Err(CliError::Argument(
             "--slurm submits every stage that is not up to date; --stage runs one (they do not go together)".into(),
@@ -705,11 +766,30 @@ pub fn run(args: PipelineArgs) -> Result<(), CliError> {
     let root = base.join(&args.run);
     std::fs::create_dir_all(&root).map_err(io(&root))?;
     let run = Run {
-        stages: plan(&args, profile, &root),
+        // A Slurm job gets its CPUs, not the node's: every stage is told.
+        stages: plan(
+            &args,
+            profile,
+            &root,
+            if args.slurm {
+                Some(args.threads.unwrap_or(2))
+            } else {
+                args.threads
+            },
+        ),
         root,
         scenario_json,
         scenario_text: scenario.render_resolved(),
     };
+    if let Some(stage) = args.stage
+        && args.from_shards.is_some()
+        && !run.stage(stage)?.shardable
+    {
+        return Err(CliError::Argument(format!(
+            "--from-shards: stage {} has no shards (only maps, min-speed, validation, sil)",
+            stage.as_str()
+        )));
+    }
     if args.slurm {
         return slurm::submit(&run, &args, profile);
     }
@@ -723,7 +803,7 @@ pub fn run(args: PipelineArgs) -> Result<(), CliError> {
         print!("[{}/{total}] {:<13} ", k + 1, stage.name.as_str());
         let _ = std::io::stdout().flush();
         let stage_started = Instant::now();
-        match run_stage(&run, stage, args.force)? {
+        match run_stage(&run, stage, args.force, args.from_shards)? {
             Outcome::UpToDate => println!("up to date"),
             Outcome::Computed => {
                 println!("computed in {:.1} s", stage_started.elapsed().as_secs_f64())

@@ -460,7 +460,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
     let mut md = Markdown::new();
     md.title("Flight tables");
     md.line(format!(
-        "From {} (design kind {}, SHA-256 {}) and the γ̃ map {}; level {}, {} independent propagations per error bound (× {}), navigated boxes with a {} % margin; {:.1} s.",
+        "From {} (design kind {}, SHA-256 {}) and the γ̃ map {}; level {}, {} independent propagations per error bound (× {}), navigated boxes with a {} % margin.",
         design.path.display(),
         design.kind,
         &design_digest[..16],
@@ -469,8 +469,8 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
         args.bound_samples,
         args.bound_factor,
         100.0 * args.box_margin,
-        started.elapsed().as_secs_f64()
     ));
+    println!("tables built in {:.1} s", started.elapsed().as_secs_f64());
     let mut table = Table::new(&[
         ("image", Align::Left),
         ("bytes", Align::Right),
