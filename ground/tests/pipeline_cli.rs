@@ -73,11 +73,11 @@ fn build_hil_sim() {
     let ground = PathBuf::from(env!("CARGO_BIN_EXE_ground"));
     let profile_dir = ground.parent().unwrap();
     let release = profile_dir.ends_with("release");
+    // The profile this test was built with (its dependencies are built
+    // already): `test` writes to target/debug, as the ground binary is.
     let mut cargo = std::process::Command::new(env!("CARGO"));
     cargo.args(["build", "--quiet", "-p", "hil-sim", "--bin", "hil-sim"]);
-    if release {
-        cargo.arg("--release");
-    }
+    cargo.args(["--profile", if release { "release" } else { "test" }]);
     assert!(cargo.status().unwrap().success());
     assert!(profile_dir.join("hil-sim").exists());
 }
