@@ -110,6 +110,27 @@ fn stages_are_cached_and_rerun_downstream_of_a_change() {
     let cut = pipeline(&out, &["--sil-samples", "6"]);
     assert_eq!(computed(&cut), ["tables"], "{cut}");
 
+    // A run interrupted inside the maps stage: its record gone, its
+    // pending marker there, cells.csv cut after a few rows. The stage
+    // resumes (the log says how many cells it kept), its files come out
+    // the same, and nothing below it runs.
+    let maps = out.join("test/maps");
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(maps.join("stage.json")).unwrap()).unwrap();
+    std::fs::remove_file(maps.join("stage.json")).unwrap();
+    std::fs::write(
+        maps.join("stage.pending"),
+        format!("{}\n", record["inputs_digest"].as_str().unwrap()),
+    )
+    .unwrap();
+    let cells = std::fs::read_to_string(maps.join("cells.csv")).unwrap();
+    let cut: String = cells.lines().take(6).map(|l| format!("{l}\n")).collect();
+    std::fs::write(maps.join("cells.csv"), cut).unwrap();
+    let resumed = pipeline(&out, &["--sil-samples", "6"]);
+    assert_eq!(computed(&resumed), ["maps"], "{resumed}");
+    let log = std::fs::read_to_string(maps.join("stage.log")).unwrap();
+    assert!(log.contains("5 cells resumed from cells.csv"), "{log}");
+
     // An altered result file: that stage is recomputed.
     let csv = out.join("test/validation/summary.md");
     std::fs::write(&csv, "edited\n").unwrap();
