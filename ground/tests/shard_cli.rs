@@ -287,6 +287,18 @@ fn missing_duplicated_unfinished_and_foreign_shards_are_named() {
         assert!(stderr.contains("--shard"), "{bad}: {stderr}");
         assert!(stderr.contains("expected K/N"), "{bad}: {stderr}");
     }
+    // More shards than samples: the empty shards merge like the others.
+    let few: Vec<&str> = ["monte-carlo", "--samples", "2", "--hours", "1"].to_vec();
+    let many = root.join("more-shards-than-samples");
+    for k in 0..5 {
+        run_into(&few, &many.join(k.to_string()), Some((k, 5)));
+    }
+    let merged = root.join("more-shards-merged");
+    succeeded(&merge(&merged, &shard_dirs(&many, 5)));
+    let single_few = root.join("more-shards-single");
+    run_into(&few, &single_few, None);
+    same_files(&single_few, &merged);
+
     // Merging into a shard's own directory is refused.
     let stderr = failed(&merge(&shards[0], &shards));
     assert!(stderr.contains("is the directory of a shard"), "{stderr}");

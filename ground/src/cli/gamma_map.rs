@@ -340,6 +340,23 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
         merged_shards: Vec::new(),
     };
     if let Some(shard_run) = shard_run {
+        if run.cells.is_empty() {
+            // A shard with no cells (more shards than cells): its files all
+            // the same, so that the merge can check it like any other.
+            for (name, text) in [
+                (
+                    ground_harness::analyses::gamma_map::CELLS_FILE,
+                    GammaMap::cells_file_text(&[]),
+                ),
+                (
+                    ground_harness::analyses::gamma_map::SPEC_FILE,
+                    map.spec_file_text(),
+                ),
+            ] {
+                let path = report.path(name);
+                std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })?;
+            }
+        }
         facts().write(report.root())?;
         println!("{cost_line}");
         return shard_run.finish(&report);

@@ -356,6 +356,11 @@ pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
         facts.wall_time_s
     );
     if let Some(shard_run) = shard_run {
+        if run.results.is_empty() {
+            // A shard with no samples (more shards than samples): its files
+            // all the same, so that the merge can check it like any other.
+            write_empty_shard(&report, &campaign)?;
+        }
         println!("{run_line}");
         return shard_run.finish(&report);
     }
@@ -428,6 +433,25 @@ pub fn merge(args: &MonteCarloArgs, shards: &[(PathBuf, ShardRecord)]) -> Result
     write_results(report, &scenario.source.label(), &campaign, &results)?;
     println!("merged {} shards: {} samples", shards.len(), results.len());
     Ok(())
+}
+
+/// `spec.json` and a `samples.csv` with its header only, for a shard that
+/// holds no samples (a fresh run writes its files only with its first row).
+fn write_empty_shard(report: &Report, campaign: &Campaign) -> Result<(), CliError> {
+    let samples_path = report.path(SAMPLES_FILE);
+    let io = |source| CliError::Io {
+        path: samples_path.clone(),
+        source,
+    };
+    let mut writer = OrderedSampleWriter::new(Vec::new(), 0);
+    writer.write_header().map_err(io)?;
+    std::fs::write(&samples_path, writer.into_inner().map_err(io)?).map_err(io)?;
+    let spec_path = report.path(SPEC_FILE);
+    let spec = campaign.spec_text().map_err(campaign_error)?;
+    std::fs::write(&spec_path, spec).map_err(|source| CliError::Io {
+        path: spec_path.clone(),
+        source,
+    })
 }
 
 /// The files a run derives from its samples (in index order): figures,
