@@ -6,7 +6,7 @@
 use super::CliError;
 use super::args::{argument, check_flag, progress_bar, ranges, thread_pool};
 use super::scenario::ScenarioArgs;
-use super::shard::{RunFacts, ShardRun, check_shard_spec};
+use super::shard::{RunFacts, ShardRun, check_shard_items, check_shard_spec};
 use crate::plots::{
     ColourScale, Curve, EllipseOutline, ErrorBarSeries, Figure, HeatMap, HeatMapOptions, MapMarker,
     PointSeries, error_bar_plot, heat_map, scatter_projections_series,
@@ -399,18 +399,7 @@ pub fn merge(args: &GammaMapArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(
             .iter()
             .filter_map(|c| map.key_of(c.surface, c.speed_cm_s, c.impact_angle_deg))
             .collect();
-        if keys != expected {
-            return Err(CliError::Other(format!(
-                "shard {} in {} holds {} of its {} cells ({}..{}) or cells of another shard; re-run it with --shard {} --resume",
-                record.shard,
-                directory.display(),
-                keys.iter().filter(|k| expected.contains(k)).count(),
-                expected.len(),
-                range.start,
-                range.end,
-                record.shard
-            )));
-        }
+        check_shard_items(directory, record, &keys, expected, true)?;
         cells.extend(found);
     }
     let report = Report::new(args.out.as_deref(), "gamma-map")?;
@@ -425,18 +414,8 @@ pub fn merge(args: &GammaMapArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(
     write(ground_harness::analyses::gamma_map::SPEC_FILE, &spec_text)?;
     let root = report.root().to_path_buf();
     let derived = pool.install(|| derive(args, &map, &checks, threshold, report, &cells));
-    RunFacts {
-        command: "gamma-map".into(),
-        threads: pool.current_num_threads(),
-        wall_time_s: started.elapsed().as_secs_f64(),
-        resumed_items: cells.len() as u64,
-        computed_items: 0,
-        merged_shards: shards
-            .iter()
-            .map(|(d, _)| d.display().to_string())
-            .collect(),
-    }
-    .write(&root)?;
+    pool.install(|| RunFacts::merged("gamma-map", started, cells.len(), shards))
+        .write(&root)?;
     derived?;
     println!("merged {} shards: {} cells", shards.len(), cells.len());
     Ok(())

@@ -369,18 +369,7 @@ fn read_shard_rows(
         let range = record.shard.range_usize(flat.len());
         let expected = flat.get(range.clone()).unwrap_or(&[]);
         let keys: Vec<(usize, usize)> = found.iter().map(|l| (l.map, l.row)).collect();
-        if keys != expected {
-            return Err(CliError::Other(format!(
-                "shard {} in {} holds {} of its {} rows ({}..{}) or rows of another shard; run it again with --shard {}",
-                record.shard,
-                directory.display(),
-                keys.iter().filter(|k| expected.contains(k)).count(),
-                expected.len(),
-                range.start,
-                range.end,
-                record.shard
-            )));
-        }
+        super::shard::check_shard_items(directory, record, &keys, expected, false)?;
         for line in found {
             rows.insert((line.map, line.row), line.results);
         }

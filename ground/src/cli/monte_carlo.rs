@@ -418,18 +418,7 @@ pub fn merge(args: &MonteCarloArgs, shards: &[(PathBuf, ShardRecord)]) -> Result
         source,
     })?;
     let root = report.root().to_path_buf();
-    RunFacts {
-        command: "monte-carlo".into(),
-        threads: rayon::current_num_threads(),
-        wall_time_s: started.elapsed().as_secs_f64(),
-        resumed_items: results.len() as u64,
-        computed_items: 0,
-        merged_shards: shards
-            .iter()
-            .map(|(d, _)| d.display().to_string())
-            .collect(),
-    }
-    .write(&root)?;
+    RunFacts::merged("monte-carlo", started, results.len(), shards).write(&root)?;
     write_results(report, &scenario.source.label(), &campaign, &results)?;
     println!("merged {} shards: {} samples", shards.len(), results.len());
     Ok(())

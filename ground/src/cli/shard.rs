@@ -107,6 +107,34 @@ pub fn check_shard_spec(
     }
 }
 
+/// Checks that a shard's items (`found`, in file order) are exactly those
+/// of its range (`expected`), else an error naming the shard, how many of
+/// its `item_name` it holds, and how to re-run it (`--resume` where the
+/// command has it).
+pub fn check_shard_items<K: PartialEq>(
+    directory: &std::path::Path,
+    record: &ShardRecord,
+    found: &[K],
+    expected: &[K],
+    resumable: bool,
+) -> Result<(), CliError> {
+    if found == expected {
+        return Ok(());
+    }
+    let [start, end] = record.items;
+    Err(CliError::Other(format!(
+        "shard {} in {} holds {} of its {} {} ({start}..{end}) or {} of another shard; re-run it with --shard {}{}",
+        record.shard,
+        directory.display(),
+        found.iter().filter(|k| expected.contains(k)).count(),
+        expected.len(),
+        record.item_name,
+        record.item_name,
+        record.shard,
+        if resumable { " --resume" } else { "" }
+    )))
+}
+
 /// A shard error as a command error.
 pub fn shard_error(error: ShardError) -> CliError {
     match error {
@@ -135,6 +163,27 @@ pub struct RunFacts {
 }
 
 impl RunFacts {
+    /// The facts of a merge of `shards` into `items` items, started at
+    /// `started`.
+    pub fn merged(
+        command: &str,
+        started: std::time::Instant,
+        items: usize,
+        shards: &[(PathBuf, ShardRecord)],
+    ) -> RunFacts {
+        RunFacts {
+            command: command.into(),
+            threads: rayon::current_num_threads(),
+            wall_time_s: started.elapsed().as_secs_f64(),
+            resumed_items: items as u64,
+            computed_items: 0,
+            merged_shards: shards
+                .iter()
+                .map(|(d, _)| d.display().to_string())
+                .collect(),
+        }
+    }
+
     /// Writes `run.json` in `directory` (not listed among the result
     /// files).
     pub fn write(&self, directory: &std::path::Path) -> Result<(), CliError> {
