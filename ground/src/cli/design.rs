@@ -934,41 +934,21 @@ fn validate_or_merge(
     if let Some(shards) = shards {
         for (directory, record) in shards {
             super::shard::check_shard_spec(directory, "spec.json", &spec_text, record)?;
-            let path = directory.join("samples.jsonl");
-            let text = std::fs::read_to_string(&path).map_err(|source| CliError::Io {
-                path: path.clone(),
-                source,
-            })?;
-            let mut lines = Vec::new();
-            for (n, line) in text.lines().enumerate() {
-                let parsed: ValidationLine = serde_json::from_str(line).map_err(|e| {
-                    CliError::Other(format!("{}: line {}: {e}", path.display(), n + 1))
-                })?;
-                lines.push(parsed);
-            }
-            let expected = record.range();
-            let in_order = lines.iter().enumerate().all(|(k, line)| {
-                let flat = (line.design as u64 * SURFACE_MODELS.len() as u64
-                    + SURFACE_MODELS
+            let lines: Vec<ValidationLine> =
+                super::shard::read_json_lines(&directory.join("samples.jsonl"))?;
+            let flat: Vec<u64> = lines
+                .iter()
+                .map(|line| {
+                    let surface = SURFACE_MODELS
                         .iter()
                         .position(|s| s.id() == line.surface)
-                        .unwrap_or(usize::MAX) as u64)
-                    * args.samples
-                    + line.sample.index;
-                flat == expected.start + k as u64
-            });
-            if !in_order || lines.len() as u64 != expected.end - expected.start {
-                return Err(CliError::Other(format!(
-                    "shard {} in {} holds {} of its {} samples ({}..{}) or samples of another shard; run it again with --shard {}",
-                    record.shard,
-                    directory.display(),
-                    lines.len(),
-                    expected.end - expected.start,
-                    expected.start,
-                    expected.end,
-                    record.shard
-                )));
-            }
+                        .unwrap_or(usize::MAX) as u64;
+                    (line.design as u64 * SURFACE_MODELS.len() as u64 + surface) * args.samples
+                        + line.sample.index
+                })
+                .collect();
+            let expected: Vec<u64> = record.range().collect();
+            super::shard::check_shard_items(directory, record, &flat, &expected, false)?;
             merged.extend(lines);
         }
         let path = report.path("spec.json");

@@ -355,17 +355,7 @@ fn read_shard_rows(
     let mut rows = std::collections::BTreeMap::new();
     for (directory, record) in shards {
         super::shard::check_shard_spec(directory, "spec.json", spec, record)?;
-        let path = directory.join("rows.jsonl");
-        let text = std::fs::read_to_string(&path).map_err(|source| CliError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        let mut found = Vec::new();
-        for (n, line) in text.lines().enumerate() {
-            let parsed: RowLine = serde_json::from_str(line)
-                .map_err(|e| CliError::Other(format!("{}: line {}: {e}", path.display(), n + 1)))?;
-            found.push(parsed);
-        }
+        let found: Vec<RowLine> = super::shard::read_json_lines(&directory.join("rows.jsonl"))?;
         let range = record.shard.range_usize(flat.len());
         let expected = flat.get(range.clone()).unwrap_or(&[]);
         let keys: Vec<(usize, usize)> = found.iter().map(|l| (l.map, l.row)).collect();

@@ -107,6 +107,24 @@ pub fn check_shard_spec(
     }
 }
 
+/// The records of a shard's JSON-lines results file (one record a line),
+/// an unreadable line named with its number.
+pub fn read_json_lines<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+) -> Result<Vec<T>, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    text.lines()
+        .enumerate()
+        .map(|(n, line)| {
+            serde_json::from_str(line)
+                .map_err(|e| CliError::Other(format!("{}: line {}: {e}", path.display(), n + 1)))
+        })
+        .collect()
+}
+
 /// Checks that a shard's items (`found`, in file order) are exactly those
 /// of its range (`expected`), else an error naming the shard, how many of
 /// its `item_name` it holds, and how to re-run it (`--resume` where the
