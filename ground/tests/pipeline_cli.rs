@@ -168,6 +168,7 @@ fn bad_arguments_are_named() {
         (vec!["--slurm", "--stage", "maps"], "--stage"),
         (vec!["--sil-samples", "0"], "--sil-samples"),
         (vec!["--validation-samples", "0"], "--validation-samples"),
+        (vec!["--threads", "0"], "--threads"),
     ] {
         let mut all = vec![
             "pipeline",

@@ -724,6 +724,8 @@ pub fn run(args: PipelineArgs) -> Result<(), CliError> {
             "a name of letters, digits, '-', '_' and '.' (not starting with '.')",
         ));
     }
+    // Each stage checks its --threads too; say it once, by name, here.
+    super::args::thread_pool(args.threads)?;
     if let Some(n) = args.sil_samples
         && !(1..=10_000_000).contains(&n)
     {
