@@ -85,6 +85,7 @@ pub use crate::image::{
 pub use crate::limits::LimitsTable;
 pub use crate::settle::{SettleBoundaryTable, SurfaceModel};
 pub use crate::surrogate::{
-    InputRole, InputSpec, Measure, Name, OutputSpec, SurrogateTable, TableScalar, Unit,
-    is_canonical,
+    InputRole, InputSpec, Measure, Name, OutputSpec, SURROGATE_HEAD_MAX_LEN, SurrogateParts,
+    SurrogateTable, TableScalar, Unit, decode_surrogate_in_place, is_canonical,
+    read_surrogate_in_place, surrogate_coefficient_offset,
 };

@@ -79,4 +79,9 @@ impl<'a> Reader<'a> {
     pub fn bytes(&mut self, len: usize) -> Result<&'a [u8], TableError> {
         self.take(len)
     }
+
+    /// Bytes read so far.
+    pub fn position(&self) -> usize {
+        self.position
+    }
 }

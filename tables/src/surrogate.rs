@@ -7,7 +7,7 @@ use crate::capacity::{
     MULTI_INDEX_LEN, NAME_LEN, UNIT_LEN,
 };
 use crate::error::{Dimension, Field, TableError};
-use crate::header::TableKind;
+use crate::header::{HEADER_LEN, TRAILER_LEN, TableHeader, TableKind};
 use crate::image::TablePayload;
 use crate::reader::Reader;
 use heapless::Vec;
@@ -204,16 +204,6 @@ fn serialize_byte_sequence<Z: serde::Serializer, B: AsRef<[u8]>>(
     serializer.serialize_bytes(bytes.as_ref())
 }
 
-/// The leading fields of a surrogate payload, parsed before the rest to
-/// check capacities.
-#[derive(Deserialize)]
-struct DeclaredDimensions {
-    n_inputs: u8,
-    n_outputs: u8,
-    n_terms: u16,
-    max_degree: u8,
-}
-
 /// Scalars a table can hold.
 pub trait TableScalar: Copy + PartialOrd + Default {
     /// Whether the value is neither NaN nor infinite.
@@ -367,109 +357,144 @@ impl<S: TableScalar> SurrogateTable<S> {
 
     /// Check every value; see [`TablePayload::validate`].
     pub fn check(&self) -> Result<(), TableError> {
-        let d = usize::from(self.n_inputs);
-        let m = usize::from(self.n_outputs);
-        let terms = usize::from(self.n_terms);
-        check_dimensions(d, m, terms, usize::from(self.max_degree))?;
-        for (dimension, len, expected) in [
-            (Dimension::Inputs, self.inputs.len(), d),
-            (Dimension::Outputs, self.outputs.len(), m),
-            (Dimension::Terms, self.multi_indices.len(), terms * d),
-            (Dimension::Terms, self.coefficients.len(), terms * m),
-        ] {
-            if len != expected {
-                return Err(TableError::InconsistentDimensions { dimension });
-            }
-        }
-        for (index, input) in (0u8..).zip(self.inputs.iter()) {
-            if !input.lo.finite() {
-                return Err(TableError::NonFinite {
-                    field: Field::InputLower(index),
-                });
-            }
-            if !input.hi.finite() {
-                return Err(TableError::NonFinite {
-                    field: Field::InputUpper(index),
-                });
-            }
-            if input.lo >= input.hi {
-                return Err(TableError::EmptyBox { input: index });
-            }
-            // The width itself must be finite (hi − lo can overflow).
-            if !input.hi.difference_finite(input.lo) {
-                return Err(TableError::OutOfRange {
-                    field: Field::InputUpper(index),
-                });
-            }
-            if let Measure::TruncatedGaussian { k_sigma } = input.measure {
-                if !k_sigma.is_finite() {
-                    return Err(TableError::NonFinite {
-                        field: Field::InputKSigma(index),
-                    });
-                }
-                if !(MIN_K_SIGMA..=MAX_K_SIGMA).contains(&k_sigma) {
-                    return Err(TableError::OutOfRange {
-                        field: Field::InputKSigma(index),
-                    });
-                }
-            }
-        }
-        for (index, output) in (0u8..).zip(self.outputs.iter()) {
-            if !output.error_bound.finite() {
-                return Err(TableError::NonFinite {
-                    field: Field::OutputErrorBound(index),
-                });
-            }
-            if output.error_bound < S::default() {
-                return Err(TableError::OutOfRange {
-                    field: Field::OutputErrorBound(index),
-                });
-            }
-        }
-        // One flat pass each for the common case (every value good); the
-        // per-term passes only to name the culprit.
-        if !self.coefficients.iter().all(|value| value.finite()) {
-            for (term, row) in (0u16..).zip(self.coefficients.chunks_exact(m)) {
-                for (output, value) in (0u8..).zip(row.iter()) {
-                    if !value.finite() {
-                        return Err(TableError::NonFinite {
-                            field: Field::Coefficient { term, output },
-                        });
-                    }
-                }
-            }
-        }
-        let max_degree = self.max_degree;
-        if self.multi_indices.iter().any(|&k| k > max_degree) {
-            for (term, index) in (0u16..).zip(self.multi_indices.chunks_exact(d)) {
-                if let Some(input) = index.iter().position(|&k| k > max_degree) {
-                    return Err(TableError::IndexBeyondDegree {
-                        term,
-                        input: u8::try_from(input).unwrap_or(u8::MAX),
-                    });
-                }
-            }
-        }
-        // Terms in canonical order — strictly increasing by total degree,
-        // then lexicographically, the order the ground writes — cannot
-        // repeat: one pass proves it. Any other order falls back to the
-        // quadratic search (an early exit per pair: at 1,600 terms about
-        // 1.3 M comparisons), which sorting would replace only at the cost
-        // of a scratch permutation the size of the table.
-        if is_canonical(&self.multi_indices, d) {
-            return Ok(());
-        }
-        for (second, later) in (0u16..).zip(self.multi_indices.chunks_exact(d)) {
-            let earlier = self.multi_indices.chunks_exact(d).take(usize::from(second));
-            if let Some(first) = (0u16..).zip(earlier).find(|(_, e)| *e == later) {
-                return Err(TableError::DuplicateMultiIndex {
-                    first: first.0,
-                    second,
-                });
-            }
-        }
-        Ok(())
+        check_parts(
+            Declared {
+                n_inputs: self.n_inputs,
+                n_outputs: self.n_outputs,
+                n_terms: self.n_terms,
+                max_degree: self.max_degree,
+            },
+            &self.inputs,
+            &self.outputs,
+            &self.multi_indices,
+            self.coefficients.len(),
+            self.coefficients.iter().copied(),
+        )
     }
+}
+
+/// The leading fields of a surrogate, as declared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+struct Declared {
+    n_inputs: u8,
+    n_outputs: u8,
+    n_terms: u16,
+    max_degree: u8,
+}
+
+/// Every check of a surrogate's values, over its parts (a decoded table or
+/// an image read in place): dimensions, boxes, measures, error bounds,
+/// finite coefficients, degrees, no repeated multi-index.
+fn check_parts<S: TableScalar>(
+    declared: Declared,
+    inputs: &[InputSpec<S>],
+    outputs: &[OutputSpec<S>],
+    multi_indices: &[u8],
+    coefficient_count: usize,
+    coefficients: impl Iterator<Item = S> + Clone,
+) -> Result<(), TableError> {
+    let d = usize::from(declared.n_inputs);
+    let m = usize::from(declared.n_outputs);
+    let terms = usize::from(declared.n_terms);
+    check_dimensions(d, m, terms, usize::from(declared.max_degree))?;
+    for (dimension, len, expected) in [
+        (Dimension::Inputs, inputs.len(), d),
+        (Dimension::Outputs, outputs.len(), m),
+        (Dimension::Terms, multi_indices.len(), terms * d),
+        (Dimension::Terms, coefficient_count, terms * m),
+    ] {
+        if len != expected {
+            return Err(TableError::InconsistentDimensions { dimension });
+        }
+    }
+    for (index, input) in (0u8..).zip(inputs.iter()) {
+        if !input.lo.finite() {
+            return Err(TableError::NonFinite {
+                field: Field::InputLower(index),
+            });
+        }
+        if !input.hi.finite() {
+            return Err(TableError::NonFinite {
+                field: Field::InputUpper(index),
+            });
+        }
+        if input.lo >= input.hi {
+            return Err(TableError::EmptyBox { input: index });
+        }
+        // The width itself must be finite (hi − lo can overflow).
+        if !input.hi.difference_finite(input.lo) {
+            return Err(TableError::OutOfRange {
+                field: Field::InputUpper(index),
+            });
+        }
+        if let Measure::TruncatedGaussian { k_sigma } = input.measure {
+            if !k_sigma.is_finite() {
+                return Err(TableError::NonFinite {
+                    field: Field::InputKSigma(index),
+                });
+            }
+            if !(MIN_K_SIGMA..=MAX_K_SIGMA).contains(&k_sigma) {
+                return Err(TableError::OutOfRange {
+                    field: Field::InputKSigma(index),
+                });
+            }
+        }
+    }
+    for (index, output) in (0u8..).zip(outputs.iter()) {
+        if !output.error_bound.finite() {
+            return Err(TableError::NonFinite {
+                field: Field::OutputErrorBound(index),
+            });
+        }
+        if output.error_bound < S::default() {
+            return Err(TableError::OutOfRange {
+                field: Field::OutputErrorBound(index),
+            });
+        }
+    }
+    // One flat pass each for the common case (every value good); the
+    // per-term passes only to name the culprit.
+    if !coefficients.clone().all(|value| value.finite()) {
+        let position = coefficients.clone().position(|value| !value.finite());
+        if let Some(position) = position {
+            return Err(TableError::NonFinite {
+                field: Field::Coefficient {
+                    term: u16::try_from(position / m.max(1)).unwrap_or(u16::MAX),
+                    output: u8::try_from(position % m.max(1)).unwrap_or(u8::MAX),
+                },
+            });
+        }
+    }
+    let max_degree = declared.max_degree;
+    if multi_indices.iter().any(|&k| k > max_degree) {
+        for (term, index) in (0u16..).zip(multi_indices.chunks_exact(d)) {
+            if let Some(input) = index.iter().position(|&k| k > max_degree) {
+                return Err(TableError::IndexBeyondDegree {
+                    term,
+                    input: u8::try_from(input).unwrap_or(u8::MAX),
+                });
+            }
+        }
+    }
+    // Terms in canonical order — strictly increasing by total degree,
+    // then lexicographically, the order the ground writes — cannot
+    // repeat: one pass proves it. Any other order falls back to the
+    // quadratic search (an early exit per pair: at 1,600 terms about
+    // 1.3 M comparisons), which sorting would replace only at the cost
+    // of a scratch permutation the size of the table.
+    if is_canonical(multi_indices, d) {
+        return Ok(());
+    }
+    for (second, later) in (0u16..).zip(multi_indices.chunks_exact(d)) {
+        let earlier = multi_indices.chunks_exact(d).take(usize::from(second));
+        if let Some(first) = (0u16..).zip(earlier).find(|(_, e)| *e == later) {
+            return Err(TableError::DuplicateMultiIndex {
+                first: first.0,
+                second,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Whether the multi-indices (`d` per term) are strictly increasing in the
@@ -496,15 +521,15 @@ pub fn is_canonical(multi_indices: &[u8], d: usize) -> bool {
 /// the table (the coefficient count last): what postcard re-encodes in the
 /// canonical check, the coefficient bytes being compared directly.
 #[derive(Serialize)]
-struct SurrogateWithoutCoefficients<'a> {
+struct SurrogatePrefix<'a> {
     n_inputs: u8,
     n_outputs: u8,
     n_terms: u16,
     max_degree: u8,
-    inputs: &'a Vec<InputSpec<f32>, MAX_INPUTS>,
-    outputs: &'a Vec<OutputSpec<f32>, MAX_OUTPUTS>,
+    inputs: &'a [InputSpec<f32>],
+    outputs: &'a [OutputSpec<f32>],
     #[serde(serialize_with = "serialize_byte_sequence")]
-    multi_indices: &'a Vec<u8, MULTI_INDEX_LEN>,
+    multi_indices: &'a [u8],
     /// A sequence's length is a varint `usize`; as a `u32` it has the same
     /// bytes.
     coefficient_count: u32,
@@ -529,7 +554,7 @@ impl TablePayload for SurrogateTable<f32> {
             return false;
         };
         let (head, tail) = payload.split_at(split);
-        let prefix = SurrogateWithoutCoefficients {
+        let prefix = SurrogatePrefix {
             n_inputs: self.n_inputs,
             n_outputs: self.n_outputs,
             n_terms: self.n_terms,
@@ -547,7 +572,7 @@ impl TablePayload for SurrogateTable<f32> {
     }
 
     fn check_declared_dimensions(payload: &[u8]) -> Result<(), TableError> {
-        let (declared, _) = postcard::take_from_bytes::<DeclaredDimensions>(payload)
+        let (declared, _) = postcard::take_from_bytes::<Declared>(payload)
             .map_err(|_| TableError::PayloadMalformed)?;
         check_dimensions(
             usize::from(declared.n_inputs),
@@ -564,12 +589,66 @@ impl TablePayload for SurrogateTable<f32> {
     /// Parses straight into the existing vectors of `place`, so that
     /// decoding a 70 KB table on board needs a few hundred bytes of stack.
     fn parse_into(payload: &[u8], place: &mut Self) -> Result<(), TableError> {
-        let mut reader = Reader::new(payload);
-        place.n_inputs = reader.u8()?;
-        place.n_outputs = reader.u8()?;
-        place.n_terms = reader.u16()?;
-        place.max_degree = reader.u8()?;
-        place.inputs.clear();
+        let parts = SurrogateParts::parse(payload)?;
+        place.n_inputs = parts.declared.n_inputs;
+        place.n_outputs = parts.declared.n_outputs;
+        place.n_terms = parts.declared.n_terms;
+        place.max_degree = parts.declared.max_degree;
+        place.inputs = parts.inputs;
+        place.outputs = parts.outputs;
+        place.multi_indices.clear();
+        place
+            .multi_indices
+            .extend_from_slice(parts.multi_indices)
+            .map_err(|_| TableError::PayloadMalformed)?;
+        let count = parts.coefficient_bytes.len() / 4;
+        if count > COEFFICIENT_LEN {
+            return Err(TableError::PayloadMalformed);
+        }
+        // One tight conversion loop (per-value reads and pushes were a
+        // third of a 715-term table's load on the Cortex-M4F).
+        place.coefficients.clear();
+        place
+            .coefficients
+            .resize(count, 0.0)
+            .map_err(|_| TableError::PayloadMalformed)?;
+        for (value, bytes) in place
+            .coefficients
+            .iter_mut()
+            .zip(parts.coefficient_bytes.chunks_exact(4))
+        {
+            *value = le_f32(bytes);
+        }
+        Ok(())
+    }
+}
+
+/// An f32 from its 4 little-endian bytes (0 for a shorter slice).
+fn le_f32(bytes: &[u8]) -> f32 {
+    let mut word = [0u8; 4];
+    crate::copy_bytes(&mut word, bytes);
+    f32::from_le_bytes(word)
+}
+
+/// The head of a surrogate payload: the declared dimensions, the inputs and
+/// outputs, and the multi-index array's length (what comes before the
+/// large arrays).
+struct SurrogateHead {
+    declared: Declared,
+    inputs: Vec<InputSpec<f32>, MAX_INPUTS>,
+    outputs: Vec<OutputSpec<f32>, MAX_OUTPUTS>,
+    multi_index_len: usize,
+}
+
+impl SurrogateHead {
+    fn read(reader: &mut Reader<'_>) -> Result<SurrogateHead, TableError> {
+        let declared = Declared {
+            n_inputs: reader.u8()?,
+            n_outputs: reader.u8()?,
+            n_terms: reader.u16()?,
+            max_degree: reader.u8()?,
+        };
+        let mut inputs = Vec::new();
         for _ in 0..reader.length()? {
             let spec = InputSpec {
                 name: reader.string()?,
@@ -590,47 +669,200 @@ impl TablePayload for SurrogateTable<f32> {
                     _ => return Err(TableError::PayloadMalformed),
                 },
             };
-            place
-                .inputs
+            inputs
                 .push(spec)
                 .map_err(|_| TableError::PayloadMalformed)?;
         }
-        place.outputs.clear();
+        let mut outputs = Vec::new();
         for _ in 0..reader.length()? {
             let spec = OutputSpec {
                 name: reader.string()?,
                 unit: reader.string()?,
                 error_bound: reader.f32()?,
             };
-            place
-                .outputs
+            outputs
                 .push(spec)
                 .map_err(|_| TableError::PayloadMalformed)?;
         }
-        let count = reader.length()?;
-        place.multi_indices.clear();
-        place
-            .multi_indices
-            .extend_from_slice(reader.bytes(count)?)
-            .map_err(|_| TableError::PayloadMalformed)?;
+        let multi_index_len = reader.length()?;
+        Ok(SurrogateHead {
+            declared,
+            inputs,
+            outputs,
+            multi_index_len,
+        })
+    }
+}
+
+/// A surrogate payload read in place: the small fields parsed, the
+/// multi-index and coefficient arrays borrowed from the image (no copy).
+/// This is how the flight core reads a surrogate kept in non-volatile
+/// memory: RAM holds the inputs and outputs (under a kilobyte), the
+/// expansion is read where it is stored.
+#[derive(Debug, Clone)]
+pub struct SurrogateParts<'a> {
+    declared: Declared,
+    /// The inputs, d of them.
+    pub inputs: Vec<InputSpec<f32>, MAX_INPUTS>,
+    /// The outputs, m of them.
+    pub outputs: Vec<OutputSpec<f32>, MAX_OUTPUTS>,
+    /// Multi-indices, terms × d, term-major.
+    pub multi_indices: &'a [u8],
+    /// Coefficients, terms × m, term-major, as little-endian f32 bytes.
+    pub coefficient_bytes: &'a [u8],
+    /// Offset of `coefficient_bytes` in the payload.
+    coefficient_offset: usize,
+}
+
+impl<'a> SurrogateParts<'a> {
+    /// Parse the structure of a surrogate payload (values unchecked).
+    fn parse(payload: &'a [u8]) -> Result<SurrogateParts<'a>, TableError> {
+        let mut reader = Reader::new(payload);
+        let head = SurrogateHead::read(&mut reader)?;
+        let multi_indices = reader.bytes(head.multi_index_len)?;
         let count = reader.length()?;
         if count > COEFFICIENT_LEN {
             return Err(TableError::PayloadMalformed);
         }
-        // The coefficients' bytes at once, then one tight conversion loop
-        // (per-value reads and pushes were a third of a 715-term table's
-        // load on the Cortex-M4F).
-        let raw = reader.bytes(count.checked_mul(4).ok_or(TableError::PayloadMalformed)?)?;
-        place.coefficients.clear();
-        place
-            .coefficients
-            .resize(count, 0.0)
-            .map_err(|_| TableError::PayloadMalformed)?;
-        for (value, bytes) in place.coefficients.iter_mut().zip(raw.chunks_exact(4)) {
-            let mut word = [0u8; 4];
-            crate::copy_bytes(&mut word, bytes);
-            *value = f32::from_le_bytes(word);
-        }
-        Ok(())
+        let coefficient_offset = reader.position();
+        let coefficient_bytes =
+            reader.bytes(count.checked_mul(4).ok_or(TableError::PayloadMalformed)?)?;
+        Ok(SurrogateParts {
+            declared: head.declared,
+            inputs: head.inputs,
+            outputs: head.outputs,
+            multi_indices,
+            coefficient_bytes,
+            coefficient_offset,
+        })
     }
+
+    /// Number of inputs d.
+    pub fn n_inputs(&self) -> u8 {
+        self.declared.n_inputs
+    }
+
+    /// Number of outputs m.
+    pub fn n_outputs(&self) -> u8 {
+        self.declared.n_outputs
+    }
+
+    /// Number of terms.
+    pub fn n_terms(&self) -> u16 {
+        self.declared.n_terms
+    }
+
+    /// Stated maximum degree of any single input.
+    pub fn max_degree(&self) -> u8 {
+        self.declared.max_degree
+    }
+
+    /// Every value check of [`SurrogateTable::check`], on the parts.
+    fn check(&self) -> Result<(), TableError> {
+        check_parts(
+            self.declared,
+            &self.inputs,
+            &self.outputs,
+            self.multi_indices,
+            self.coefficient_bytes.len() / 4,
+            self.coefficient_bytes.chunks_exact(4).map(le_f32),
+        )
+    }
+
+    /// Whether `payload` (the one these parts were read from) is the
+    /// canonical encoding: postcard re-encodes every field up to the
+    /// coefficient count, and nothing follows the coefficients.
+    fn is_canonical_payload(&self, payload: &[u8]) -> bool {
+        let Ok(coefficient_count) = u32::try_from(self.coefficient_bytes.len() / 4) else {
+            return false;
+        };
+        let prefix = SurrogatePrefix {
+            n_inputs: self.declared.n_inputs,
+            n_outputs: self.declared.n_outputs,
+            n_terms: self.declared.n_terms,
+            max_degree: self.declared.max_degree,
+            inputs: &self.inputs,
+            outputs: &self.outputs,
+            multi_indices: self.multi_indices,
+            coefficient_count,
+        };
+        payload.len() == self.coefficient_offset + self.coefficient_bytes.len()
+            && payload
+                .get(..self.coefficient_offset)
+                .is_some_and(|head| crate::image::reproduces(&prefix, head))
+    }
+}
+
+/// The image offset of a surrogate's coefficient array, from the image's
+/// first bytes (`None` if they are not a surrogate's or do not reach its
+/// multi-index length). The flight core places an upload in storage so
+/// that this offset falls on a 4-byte boundary, and reads the coefficients
+/// in place as `f32`. The coefficient count's own length is taken from the
+/// declared dimensions: an image where it differs is refused on commit.
+pub fn surrogate_coefficient_offset(image_start: &[u8]) -> Option<usize> {
+    let header = TableHeader::parse(image_start.get(..HEADER_LEN)?).ok()?;
+    if header.kind != TableKind::Surrogate {
+        return None;
+    }
+    let mut reader = Reader::new(image_start.get(HEADER_LEN..)?);
+    let head = SurrogateHead::read(&mut reader).ok()?;
+    let count = usize::from(head.declared.n_terms) * usize::from(head.declared.n_outputs);
+    let count_len = match count {
+        0..0x80 => 1,
+        0x80..0x4000 => 2,
+        _ => 3,
+    };
+    Some(HEADER_LEN + reader.position() + head.multi_index_len + count_len)
+}
+
+/// The most image bytes [`surrogate_coefficient_offset`] needs: a header
+/// and the largest head a surrogate payload can have.
+pub const SURROGATE_HEAD_MAX_LEN: usize = HEADER_LEN
+    + <SurrogateTable<f32> as postcard::experimental::max_size::MaxSize>::POSTCARD_MAX_SIZE
+    - MULTI_INDEX_LEN
+    - 4 * COEFFICIENT_LEN;
+
+/// Decode and fully validate a surrogate image in place: every check of
+/// [`decode_into`](crate::decode_into), in the same order with the same
+/// errors, without copying the arrays.
+pub fn decode_surrogate_in_place(
+    image: &[u8],
+) -> Result<(TableHeader, SurrogateParts<'_>), TableError> {
+    let header = crate::image::decode_header(image)?;
+    if header.kind != TableKind::Surrogate {
+        return Err(TableError::WrongKind {
+            expected: TableKind::Surrogate,
+            found: header.kind,
+        });
+    }
+    let payload = image
+        .get(HEADER_LEN..image.len() - TRAILER_LEN)
+        .ok_or(TableError::PayloadMalformed)?;
+    <SurrogateTable<f32> as TablePayload>::check_declared_dimensions(payload)?;
+    let parts = SurrogateParts::parse(payload)?;
+    parts.check()?;
+    if !parts.is_canonical_payload(payload) {
+        return Err(TableError::NonCanonicalPayload);
+    }
+    Ok((header, parts))
+}
+
+/// Read a surrogate image that was validated before (by
+/// [`decode_surrogate_in_place`]) in place: the framing without the CRC
+/// and the payload's structure, O(inputs + outputs). For tables in
+/// storage, read at every use.
+pub fn read_surrogate_in_place(
+    image: &[u8],
+) -> Result<(TableHeader, SurrogateParts<'_>), TableError> {
+    let header = crate::image::read_header(image)?;
+    if header.kind != TableKind::Surrogate {
+        return Err(TableError::WrongKind {
+            expected: TableKind::Surrogate,
+            found: header.kind,
+        });
+    }
+    let payload = image
+        .get(HEADER_LEN..image.len() - TRAILER_LEN)
+        .ok_or(TableError::PayloadMalformed)?;
+    Ok((header, SurrogateParts::parse(payload)?))
 }

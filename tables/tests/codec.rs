@@ -610,6 +610,59 @@ proptest! {
             prop_assert_eq!(&reencoded[..len], &image[..]);
         }
     }
+
+    #[test]
+    fn in_place_decoding_agrees_with_decoding(
+        position in any::<prop::sample::Index>(),
+        value in any::<u8>(),
+        mutate in any::<bool>(),
+        table in arb_surrogate(),
+    ) {
+        // The flight core validates a stored surrogate in place: it must
+        // accept exactly what `decode` accepts, refuse with the same error,
+        // and read the same values.
+        let mut payload = postcard::to_allocvec(&table).unwrap();
+        if mutate {
+            let at = position.index(payload.len());
+            payload[at] = value;
+        }
+        let image = frame_payload(TableKind::Surrogate, &payload);
+        let decoded = decode::<SurrogateTable<f32>>(&image);
+        let in_place = tables::decode_surrogate_in_place(&image);
+        match (&decoded, &in_place) {
+            (Ok((header, table)), Ok((in_place_header, parts))) => {
+                prop_assert_eq!(header, in_place_header);
+                prop_assert_eq!(&parts.inputs, &table.inputs);
+                prop_assert_eq!(&parts.outputs, &table.outputs);
+                prop_assert_eq!(parts.multi_indices, &table.multi_indices[..]);
+                let bytes: Vec<u8> = table.coefficients.iter().flat_map(|c| c.to_le_bytes()).collect();
+                prop_assert_eq!(parts.coefficient_bytes, &bytes[..]);
+                // Where the coefficients start, from the image's head alone.
+                let offset = tables::surrogate_coefficient_offset(
+                    &image[..tables::SURROGATE_HEAD_MAX_LEN.min(image.len())],
+                ).unwrap();
+                prop_assert_eq!(&image[offset..offset + bytes.len()], &bytes[..]);
+                let read = tables::read_surrogate_in_place(&image).unwrap().1;
+                prop_assert_eq!(read.multi_indices, parts.multi_indices);
+            }
+            (Err(a), Err(b)) => prop_assert_eq!(a, b),
+            _ => prop_assert!(false, "decode {:?} but in place {:?}", decoded.is_ok(), in_place.is_ok()),
+        }
+    }
+}
+
+#[test]
+fn the_coefficient_offset_needs_only_the_head_and_a_surrogate() {
+    let image = encode_vec(&golden_surrogate(), 0);
+    let offset = tables::surrogate_coefficient_offset(&image).unwrap();
+    let head = tables::SURROGATE_HEAD_MAX_LEN.min(offset - 1);
+    assert_eq!(tables::surrogate_coefficient_offset(&image[..head]), Some(offset));
+    let coefficients = &golden_surrogate().coefficients;
+    assert_eq!(image[offset..offset + 4], coefficients[0].to_le_bytes());
+    // Too few bytes, or another kind: no answer.
+    assert_eq!(tables::surrogate_coefficient_offset(&image[..HEADER_LEN + 3]), None);
+    let limits = encode_vec(&golden_limits(), 0);
+    assert_eq!(tables::surrogate_coefficient_offset(&limits), None);
 }
 
 #[test]
