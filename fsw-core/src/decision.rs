@@ -25,13 +25,16 @@ use crate::chebyshev::{derivative_bound, series};
 use crate::conditioned::{ConditionError, DecisionWorkspace};
 use crate::measure::{Marginal, SampleMap};
 use crate::sobol::{MAX_SOBOL_DIMENSIONS, Sobol};
+use crate::nv::Storage;
 use crate::store::TableStore;
 use crate::surrogate::SurrogateView;
 use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 pub use tables::DecisionPoint;
 use tables::capacity::MAX_INPUTS;
-use tables::{InputRole, LimitsTable, SettleBoundaryTable, SurrogateTable, TablePayload};
+use tables::{
+    InputRole, LimitsTable, OutputSpec, SettleBoundaryTable, SurrogateTable, TablePayload,
+};
 
 /// The set of reasons for a NO-GO (empty = GO), as bit flags.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, MaxSize)]
@@ -178,9 +181,9 @@ pub fn largest_eigenvalue_symmetric3(a: [[f32; 3]; 3]) -> f32 {
 /// (its contents on entry do not matter).
 ///
 /// ```
-/// use fsw_core::{DecisionPoint, DecisionWorkspace, Reasons, TableStore, decide};
+/// use fsw_core::{DecisionPoint, DecisionWorkspace, Reasons, decide, host_store};
 ///
-/// let store = Box::new(TableStore::new());
+/// let store = host_store(); // feature `alloc`: over storage in host memory
 /// let mut workspace = Box::new(DecisionWorkspace::new());
 /// // No tables uploaded: NO-GO, saying which is missing.
 /// let decision = decide(&store, &mut workspace, DecisionPoint::Deployment, &[0.1, -0.2]);
@@ -190,8 +193,8 @@ pub fn largest_eigenvalue_symmetric3(a: [[f32; 3]; 3]) -> f32 {
 /// let decision = decide(&store, &mut workspace, DecisionPoint::Braking, &[f32::NAN]);
 /// assert!(decision.reasons.contains(Reasons::NON_FINITE_INPUT));
 /// ```
-pub fn decide(
-    store: &TableStore,
+pub fn decide<S: Storage>(
+    store: &TableStore<S>,
     workspace: &mut DecisionWorkspace,
     point: DecisionPoint,
     navigated: &[f32],
@@ -224,10 +227,15 @@ pub fn decide(
     let (Some(surrogate), Some(boundary)) = (surrogate, boundary) else {
         return no_go(reasons);
     };
+    let Ok(view) = surrogate.view() else {
+        reasons.insert(Reasons::TABLE_MISMATCH);
+        return no_go(reasons);
+    };
     evaluate_decision(
         workspace,
         point,
-        &surrogate.table,
+        view,
+        &surrogate.outputs,
         limits,
         &boundary.table,
         navigated,
@@ -259,8 +267,25 @@ pub fn decide_with_tables(
             margins: None,
         };
     }
+    let Ok(view) = SurrogateView::of_table(surrogate) else {
+        reasons.insert(Reasons::TABLE_MISMATCH);
+        return Decision {
+            point,
+            go: false,
+            reasons,
+            statistics: None,
+            margins: None,
+        };
+    };
     evaluate_decision(
-        workspace, point, surrogate, limits, boundary, navigated, reasons,
+        workspace,
+        point,
+        view,
+        &surrogate.outputs,
+        limits,
+        boundary,
+        navigated,
+        reasons,
     )
 }
 
@@ -273,10 +298,12 @@ fn input_reasons(navigated: &[f32]) -> Reasons {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn evaluate_decision(
     workspace: &mut DecisionWorkspace,
     point: DecisionPoint,
-    surrogate: &SurrogateTable<f32>,
+    view: SurrogateView<'_, f32>,
+    output_specs: &[OutputSpec<f32>],
     limits: &LimitsTable,
     boundary: &SettleBoundaryTable,
     navigated: &[f32],
@@ -288,10 +315,6 @@ fn evaluate_decision(
         reasons,
         statistics: None,
         margins: None,
-    };
-    let Ok(view) = SurrogateView::of_table(surrogate) else {
-        reasons.insert(Reasons::TABLE_MISMATCH);
-        return no_go(reasons);
     };
     let m = view.n_outputs();
     if limits.output_indices().iter().any(|&o| usize::from(o) >= m) {
@@ -353,8 +376,7 @@ fn evaluate_decision(
     };
 
     let error_bound = |o: u8| {
-        surrogate
-            .outputs
+        output_specs
             .get(usize::from(o))
             .map_or(f32::INFINITY, |spec| spec.error_bound)
     };

@@ -24,6 +24,8 @@
 
 #[cfg(test)]
 extern crate std;
+#[cfg(feature = "alloc")]
+extern crate alloc;
 
 pub mod chebyshev;
 pub mod conditioned;
@@ -41,4 +43,22 @@ pub use conditioned::DecisionWorkspace;
 pub use decision::{Decision, DecisionPoint, Reasons, decide, decide_with_tables};
 pub use real::Real;
 pub use store::{TableKey, TableStore, UplinkError, UplinkState};
+
+/// A store over storage in host memory (feature `alloc`): the ground's and
+/// the simulators' flight core.
+#[cfg(feature = "alloc")]
+pub type HostStore = TableStore<nv::RamStorage<nv::HostMemory>>;
+
+/// An empty [`HostStore`]: a new part (every byte erased) with the
+/// reference page size.
+#[cfg(feature = "alloc")]
+pub fn host_store() -> HostStore {
+    let layout = nv::NvLayout::new(nv::REFERENCE_PAGE_LEN);
+    let storage = nv::RamStorage::new(nv::HostMemory::erased(layout.total_len()), layout.page_len());
+    match TableStore::open(storage) {
+        Ok((store, _)) => store,
+        // The layout is this one's own: it always fits.
+        Err(_) => unreachable!("a storage of the layout's own size holds the layout"),
+    }
+}
 pub use surrogate::{EvalError, SurrogateView};

@@ -254,51 +254,26 @@ pub fn decode_frame<'a, T: Deserialize<'a>>(frame: &'a mut [u8]) -> Result<T, Fr
 
 /// Apply one command frame to `store` (a decision uses `workspace`) and write
 /// the reply frame into `reply` (at least [`MAX_FRAME_LEN`] bytes); returns
-/// the reply length. Tables live in RAM only: see
-/// [`handle_frame_persisted`].
-pub fn handle_frame(
-    store: &mut TableStore,
+/// the reply length. An `Activate` is acknowledged only once the table is
+/// in the store's non-volatile storage.
+pub fn handle_frame<S: Storage>(
+    store: &mut TableStore<S>,
     workspace: &mut DecisionWorkspace,
-    frame: &mut [u8],
-    reply: &mut [u8],
-) -> Result<usize, FrameError> {
-    handle_frame_with(store, workspace, None, frame, reply)
-}
-
-/// [`handle_frame`] with the tables kept in `storage`: an `Activate` is
-/// acknowledged only once the table is written there
-/// ([`TableStore::activate_persisted`]).
-pub fn handle_frame_persisted(
-    store: &mut TableStore,
-    workspace: &mut DecisionWorkspace,
-    storage: &mut dyn Storage,
-    frame: &mut [u8],
-    reply: &mut [u8],
-) -> Result<usize, FrameError> {
-    handle_frame_with(store, workspace, Some(storage), frame, reply)
-}
-
-fn handle_frame_with(
-    store: &mut TableStore,
-    workspace: &mut DecisionWorkspace,
-    storage: Option<&mut dyn Storage>,
     frame: &mut [u8],
     reply: &mut [u8],
 ) -> Result<usize, FrameError> {
     let mut dump = [0u8; MAX_CHUNK_LEN];
     let telemetry = match decode_frame::<Command<'_>>(frame) {
-        Ok(command) => handle_command(store, workspace, storage, &command, &mut dump),
+        Ok(command) => handle_command(store, workspace, &command, &mut dump),
         Err(error) => Telemetry::FrameRejected(error),
     };
     encode_frame(&telemetry, reply)
 }
 
-/// Apply one command to `store` (with `storage`, an activation is
-/// persisted there first); `dump` receives dumped bytes.
-pub fn handle_command<'d>(
-    store: &mut TableStore,
+/// Apply one command to `store`; `dump` receives dumped bytes.
+pub fn handle_command<'d, S: Storage>(
+    store: &mut TableStore<S>,
     workspace: &mut DecisionWorkspace,
-    storage: Option<&mut dyn Storage>,
     command: &Command<'_>,
     dump: &'d mut [u8; MAX_CHUNK_LEN],
 ) -> Telemetry<'d> {
@@ -313,10 +288,7 @@ pub fn handle_command<'d>(
             Ok(header) => Telemetry::Committed(header),
             Err(error) => Telemetry::Nak(error),
         },
-        Command::Activate { key } => match storage {
-            Some(storage) => ack(store.activate_persisted(*key, storage).map(|_| ())),
-            None => ack(store.activate(*key)),
-        },
+        Command::Activate { key } => ack(store.activate(*key)),
         Command::Abort => {
             store.abort();
             Telemetry::Ack

@@ -9,24 +9,29 @@
 //!
 //! **Layout** ([`NvLayout`]). Every table slot (kind, id) has two banks,
 //! each a whole number of pages large enough for a record header and the
-//! largest image of its kind. A record is a 24-byte header — magic
-//! `DTNV`, kind, table id, sequence number, image length, image CRC-32 and
-//! the CRC-32 of the header's first 20 bytes — followed by the image.
+//! largest image of its kind (plus 3 bytes of alignment shift). A record
+//! is a 24-byte header — magic `DTNV`, kind, shift, table id, sequence
+//! number, image length, image CRC-32 and the CRC-32 of the header's first
+//! 20 bytes — followed, `shift` bytes later, by the image. The shift puts a
+//! surrogate's coefficient array on a 4-byte boundary, so that the flight
+//! core evaluates it where it is stored, as `f32`.
 //!
-//! **Writing** ([`persist`]): the bank that does not hold the slot's newest
-//! valid record is erased; the image is programmed after the header's
-//! place, in [`PROGRAM_LEN`]-byte pieces, each read back; the header is
-//! programmed last, with the next sequence number. Until the header's last
-//! byte is written the new record is not valid (its header CRC fails), and
-//! the old bank is never touched: a power loss at any write leaves the
-//! old table or the new one, never a mix.
+//! **Writing** (by the [`TableStore`](crate::store::TableStore), which owns
+//! the storage): an upload erases the bank that does not hold the slot's
+//! active table and programs the image into it as chunks arrive, each read
+//! back; `activate` programs the record header last, with the next
+//! sequence number. Until the header's last byte is written the new record
+//! is not valid (its header CRC fails), and the active bank is never
+//! touched: a power loss at any write leaves the old table or the new one,
+//! never a mix.
 //!
-//! **Reading** ([`restore`], at boot): per slot, the valid records (magic,
-//! header CRC, length within the bank, image CRC), newest first (serial
-//! arithmetic on the sequence numbers), each validated in full by
-//! [`TableStore::load_active`]; the first that passes becomes active.
+//! **Reading** ([`TableStore::open`](crate::store::TableStore::open), at
+//! boot): per slot, the valid records (magic, header CRC, length within the
+//! bank, image CRC), newest first (serial arithmetic on the sequence
+//! numbers), each validated in full in place; the first that passes
+//! becomes active.
 
-use crate::store::{TableKey, TableStore, UplinkError};
+use crate::store::{TableKey, UplinkError};
 use postcard::experimental::max_size::MaxSize;
 use tables::{
     HEADER_LEN, LimitsTable, SettleBoundaryTable, SurrogateTable, TRAILER_LEN, TableKind, slots,
@@ -34,8 +39,10 @@ use tables::{
 
 /// Bytes of a record header.
 pub const RECORD_HEADER_LEN: usize = 24;
-/// Bytes programmed per write of an image.
-pub const PROGRAM_LEN: usize = 256;
+/// Page size of the reference processor class's flash (a 2 KiB sector).
+pub const REFERENCE_PAGE_LEN: usize = 2048;
+/// Largest shift of an image behind its record header (alignment).
+pub const MAX_SHIFT: usize = 3;
 /// "DTNV", little-endian.
 const RECORD_MAGIC: u32 = u32::from_le_bytes(*b"DTNV");
 
@@ -64,16 +71,18 @@ pub enum StorageError {
     /// Reading back differs from what was programmed.
     #[error("the bytes read back differ from the bytes programmed")]
     Verify,
-    /// The slot has no active table to persist, or dumping it failed.
-    #[error("no active table to persist: {0}")]
-    Source(UplinkError),
+    /// The storage does not start on a 4-byte boundary (tables are read in
+    /// place as `f32`).
+    #[error("the storage does not start on a 4-byte boundary")]
+    Misaligned,
 }
 
 /// A page-erased, memory-mapped non-volatile memory.
 pub trait Storage {
-    /// Bytes per erase page.
+    /// Bytes per erase page (a multiple of 4).
     fn page_len(&self) -> usize;
-    /// The whole memory (memory-mapped reads).
+    /// The whole memory (memory-mapped reads), starting on a 4-byte
+    /// boundary.
     fn contents(&self) -> &[u8];
     /// Program `data` at `offset`; the bytes must have been erased.
     fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError>;
@@ -94,42 +103,77 @@ fn page_span(bytes: &mut [u8], page: usize, page_len: usize) -> Result<&mut [u8]
 }
 
 /// Storage in RAM: programs any bytes (no flash rules), for tests and
-/// emulated targets.
+/// emulated targets. `B` is the memory: `&'static mut [u8]` on a target, a
+/// `Vec<u8>` on a host.
 #[derive(Debug)]
-pub struct RamStorage<'a> {
-    bytes: &'a mut [u8],
+pub struct RamStorage<B> {
+    bytes: B,
     page_len: usize,
 }
 
-impl<'a> RamStorage<'a> {
+impl<B: AsRef<[u8]> + AsMut<[u8]>> RamStorage<B> {
     /// Storage over `bytes` with pages of `page_len` bytes.
-    pub fn new(bytes: &'a mut [u8], page_len: usize) -> RamStorage<'a> {
+    pub fn new(bytes: B, page_len: usize) -> RamStorage<B> {
         RamStorage {
             bytes,
             page_len: page_len.max(1),
         }
     }
+
+    /// The memory back.
+    pub fn into_inner(self) -> B {
+        self.bytes
+    }
 }
 
-impl Storage for RamStorage<'_> {
+impl<B: AsRef<[u8]> + AsMut<[u8]>> Storage for RamStorage<B> {
     fn page_len(&self) -> usize {
         self.page_len
     }
 
     fn contents(&self) -> &[u8] {
-        self.bytes
+        self.bytes.as_ref()
     }
 
     fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
-        tables::copy_bytes(span(self.bytes, offset, data.len())?, data);
+        tables::copy_bytes(span(self.bytes.as_mut(), offset, data.len())?, data);
         Ok(())
     }
 
     fn erase(&mut self, page: usize) -> Result<(), StorageError> {
-        page_span(self.bytes, page, self.page_len)?
+        page_span(self.bytes.as_mut(), page, self.page_len)?
             .iter_mut()
             .for_each(|b| *b = 0xff);
         Ok(())
+    }
+}
+
+/// Heap memory for a [`RamStorage`] or [`SimulatedFlash`] on a host
+/// (feature `alloc`), on a 4-byte boundary whatever the allocator.
+#[cfg(feature = "alloc")]
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HostMemory(alloc::vec::Vec<u32>);
+
+#[cfg(feature = "alloc")]
+impl HostMemory {
+    /// `len` bytes (rounded up to a multiple of 4), every one 0xFF (a new
+    /// part).
+    pub fn erased(len: usize) -> HostMemory {
+        HostMemory(alloc::vec![u32::MAX; len.div_ceil(4)])
+    }
+}
+
+#[cfg(feature = "alloc")]
+impl AsRef<[u8]> for HostMemory {
+    fn as_ref(&self) -> &[u8] {
+        bytemuck::cast_slice(&self.0)
+    }
+}
+
+#[cfg(feature = "alloc")]
+impl AsMut<[u8]> for HostMemory {
+    fn as_mut(&mut self) -> &mut [u8] {
+        bytemuck::cast_slice_mut(&mut self.0)
     }
 }
 
@@ -138,18 +182,18 @@ impl Storage for RamStorage<'_> {
 /// erases counted together) is torn — half of its bytes written — after
 /// which every write fails with [`StorageError::PowerLost`].
 #[derive(Debug)]
-pub struct SimulatedFlash<'a> {
-    bytes: &'a mut [u8],
+pub struct SimulatedFlash<B> {
+    bytes: B,
     page_len: usize,
     cut_at: Option<u32>,
     writes: u32,
 }
 
-impl<'a> SimulatedFlash<'a> {
+impl<B: AsRef<[u8]> + AsMut<[u8]>> SimulatedFlash<B> {
     /// Flash over `bytes` (as found: call [`Self::erase_all`] for a new
     /// part) with pages of `page_len` bytes, losing power at write
     /// `cut_at` if given.
-    pub fn new(bytes: &'a mut [u8], page_len: usize, cut_at: Option<u32>) -> SimulatedFlash<'a> {
+    pub fn new(bytes: B, page_len: usize, cut_at: Option<u32>) -> SimulatedFlash<B> {
         SimulatedFlash {
             bytes,
             page_len: page_len.max(1),
@@ -160,7 +204,12 @@ impl<'a> SimulatedFlash<'a> {
 
     /// Every byte 0xFF (a new part; not counted as writes).
     pub fn erase_all(&mut self) {
-        self.bytes.iter_mut().for_each(|b| *b = 0xff);
+        self.bytes.as_mut().iter_mut().for_each(|b| *b = 0xff);
+    }
+
+    /// The memory back (what a reset finds).
+    pub fn into_inner(self) -> B {
+        self.bytes
     }
 
     /// Writes attempted so far (the torn one included).
@@ -180,18 +229,18 @@ impl<'a> SimulatedFlash<'a> {
     }
 }
 
-impl Storage for SimulatedFlash<'_> {
+impl<B: AsRef<[u8]> + AsMut<[u8]>> Storage for SimulatedFlash<B> {
     fn page_len(&self) -> usize {
         self.page_len
     }
 
     fn contents(&self) -> &[u8] {
-        self.bytes
+        self.bytes.as_ref()
     }
 
     fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
         let torn = self.count()?;
-        let target = span(self.bytes, offset, data.len())?;
+        let target = span(self.bytes.as_mut(), offset, data.len())?;
         if target.iter().zip(data).any(|(&old, &new)| old & new != new) {
             return Err(StorageError::NotErased);
         }
@@ -208,7 +257,7 @@ impl Storage for SimulatedFlash<'_> {
 
     fn erase(&mut self, page: usize) -> Result<(), StorageError> {
         let torn = self.count()?;
-        let target = page_span(self.bytes, page, self.page_len)?;
+        let target = page_span(self.bytes.as_mut(), page, self.page_len)?;
         let erased = if torn { target.len() / 2 } else { target.len() };
         target.iter_mut().take(erased).for_each(|b| *b = 0xff);
         if torn {
@@ -220,7 +269,7 @@ impl Storage for SimulatedFlash<'_> {
 }
 
 /// The largest image of a kind.
-const fn max_image_len(kind: TableKind) -> usize {
+pub const fn max_image_len(kind: TableKind) -> usize {
     HEADER_LEN
         + TRAILER_LEN
         + match kind {
@@ -246,7 +295,13 @@ impl NvLayout {
 
     /// Bytes of one bank of a slot of `kind` (whole pages).
     pub const fn bank_len(&self, kind: TableKind) -> usize {
-        (RECORD_HEADER_LEN + max_image_len(kind)).div_ceil(self.page_len) * self.page_len
+        (RECORD_HEADER_LEN + MAX_SHIFT + max_image_len(kind)).div_ceil(self.page_len)
+            * self.page_len
+    }
+
+    /// Bytes per page.
+    pub const fn page_len(&self) -> usize {
+        self.page_len
     }
 
     /// Offset of bank `bank` (0 or 1) of slot `key`.
@@ -272,8 +327,15 @@ impl NvLayout {
             + slots(TableKind::SettleBoundary) * 2 * self.bank_len(TableKind::SettleBoundary)
     }
 
-    fn check(&self, storage: &dyn Storage) -> Result<(), StorageError> {
+    /// Whether `storage` holds this layout: large enough, of this page
+    /// size (a multiple of 4), starting on a 4-byte boundary.
+    pub fn check(&self, storage: &dyn Storage) -> Result<(), StorageError> {
         let available = storage.contents().len();
+        if !storage.contents().as_ptr().addr().is_multiple_of(4)
+            || !self.page_len.is_multiple_of(4)
+        {
+            return Err(StorageError::Misaligned);
+        }
         if available < self.total_len() || storage.page_len() != self.page_len {
             return Err(StorageError::TooSmall {
                 needed: u32::try_from(self.total_len()).unwrap_or(u32::MAX),
@@ -285,7 +347,7 @@ impl NvLayout {
 }
 
 /// Every slot key, in layout order.
-fn all_keys() -> impl Iterator<Item = TableKey> {
+pub fn all_keys() -> impl Iterator<Item = TableKey> {
     TableKind::ALL.into_iter().flat_map(|kind| {
         (0..slots(kind)).map(move |id| TableKey {
             kind,
@@ -296,20 +358,22 @@ fn all_keys() -> impl Iterator<Item = TableKey> {
 
 /// A record header.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct RecordHeader {
-    key: TableKey,
-    sequence: u32,
-    image_len: u32,
-    image_crc: u32,
+pub(crate) struct RecordHeader {
+    pub key: TableKey,
+    /// Bytes between the record header and the image (≤ [`MAX_SHIFT`]).
+    pub shift: u8,
+    pub sequence: u32,
+    pub image_len: u32,
+    pub image_crc: u32,
 }
 
 impl RecordHeader {
-    fn encode(&self) -> [u8; RECORD_HEADER_LEN] {
+    pub fn encode(&self) -> [u8; RECORD_HEADER_LEN] {
         let mut bytes = [0u8; RECORD_HEADER_LEN];
         let kind = self.key.kind as u8;
         let fields: [[u8; 4]; 5] = [
             RECORD_MAGIC.to_le_bytes(),
-            [kind, 0, 0, 0],
+            [kind, self.shift, 0, 0],
             self.sequence.to_le_bytes(),
             self.image_len.to_le_bytes(),
             self.image_crc.to_le_bytes(),
@@ -338,9 +402,14 @@ impl RecordHeader {
             return None;
         }
         let kind = TableKind::from_code(*bytes.get(4)?)?;
+        let shift = *bytes.get(5)?;
+        if usize::from(shift) > MAX_SHIFT {
+            return None;
+        }
         let table_id = u16::from_le_bytes([*bytes.get(6)?, *bytes.get(7)?]);
         Some(RecordHeader {
             key: TableKey { kind, table_id },
+            shift,
             sequence: word(8)?,
             image_len: word(12)?,
             image_crc: word(16)?,
@@ -349,12 +418,17 @@ impl RecordHeader {
 }
 
 /// `a` is newer than `b` in serial-number arithmetic (RFC 1982).
-fn newer(a: u32, b: u32) -> bool {
+pub(crate) fn newer(a: u32, b: u32) -> bool {
     a != b && a.wrapping_sub(b) < 1 << 31
 }
 
+/// Offset in the storage of the image of the record `header` in `bank`.
+pub(crate) fn image_offset(layout: &NvLayout, key: TableKey, bank: usize, shift: u8) -> Option<usize> {
+    Some(layout.bank_offset(key, bank)? + RECORD_HEADER_LEN + usize::from(shift))
+}
+
 /// The valid records of slot `key`: (bank, header), newest first.
-fn records(
+pub(crate) fn records(
     layout: &NvLayout,
     storage: &dyn Storage,
     key: TableKey,
@@ -372,10 +446,11 @@ fn records(
         else {
             continue;
         };
-        let image_start = offset + RECORD_HEADER_LEN;
+        let image_start = offset + RECORD_HEADER_LEN + usize::from(header.shift);
         let image_end = image_start.saturating_add(header.image_len as usize);
         let valid = header.key == key
-            && RECORD_HEADER_LEN + header.image_len as usize <= bank_len
+            && RECORD_HEADER_LEN + usize::from(header.shift) + header.image_len as usize
+                <= bank_len
             && contents
                 .get(image_start..image_end)
                 .is_some_and(|image| tables::crc32(image) == header.image_crc);
@@ -394,65 +469,7 @@ fn records(
     found
 }
 
-/// Write the active table of slot `key` of `store` into `storage` as the
-/// slot's newest record (see the module docs); its sequence number.
-pub fn persist(
-    store: &TableStore,
-    key: TableKey,
-    storage: &mut dyn Storage,
-) -> Result<u32, StorageError> {
-    let layout = NvLayout::new(storage.page_len());
-    layout.check(storage)?;
-    let newest = records(&layout, storage, key)[0];
-    let (bank, sequence) = match newest {
-        Some((bank, header)) => (1 - bank, header.sequence.wrapping_add(1)),
-        None => (0, 1),
-    };
-    let offset = layout
-        .bank_offset(key, bank)
-        .ok_or(StorageError::Source(UplinkError::UnknownTable))?;
-    let bank_len = layout.bank_len(key.kind);
-    let page_len = storage.page_len();
-    for page in (offset / page_len)..((offset + bank_len) / page_len) {
-        storage.erase(page)?;
-    }
-    let image_start = offset + RECORD_HEADER_LEN;
-    let mut piece = [0u8; PROGRAM_LEN];
-    let mut written = 0usize;
-    let total = loop {
-        let chunk = store
-            .dump(key, u32::try_from(written).unwrap_or(u32::MAX), &mut piece)
-            .map_err(StorageError::Source)?;
-        let data = piece.get(..chunk.len as usize).unwrap_or(&[]);
-        let at = image_start + written;
-        storage.program(at, data)?;
-        if storage.contents().get(at..at + data.len()) != Some(data) {
-            return Err(StorageError::Verify);
-        }
-        written += data.len();
-        if written >= chunk.total as usize || data.is_empty() {
-            break chunk.total;
-        }
-    };
-    let image = storage
-        .contents()
-        .get(image_start..image_start + total as usize)
-        .ok_or(StorageError::OutOfRange)?;
-    let header = RecordHeader {
-        key,
-        sequence,
-        image_len: total,
-        image_crc: tables::crc32(image),
-    }
-    .encode();
-    storage.program(offset, &header)?;
-    if storage.contents().get(offset..offset + RECORD_HEADER_LEN) != Some(&header[..]) {
-        return Err(StorageError::Verify);
-    }
-    Ok(sequence)
-}
-
-/// What [`restore`] found in one slot.
+/// What [`TableStore::open`](crate::store::TableStore::open) found in one slot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Restored {
     /// No valid record.
@@ -469,62 +486,6 @@ pub enum Restored {
         /// The last refusal.
         error: UplinkError,
     },
-}
-
-/// Load every slot's newest valid record from `storage` into `store`
-/// (boot); per slot, in layout order, what was found. A slot without a
-/// valid record is left as it was.
-pub fn restore(
-    store: &mut TableStore,
-    storage: &dyn Storage,
-) -> Result<[(TableKey, Restored); 7], StorageError> {
-    let layout = NvLayout::new(storage.page_len());
-    layout.check(storage)?;
-    let empty_key = TableKey {
-        kind: TableKind::Surrogate,
-        table_id: 0,
-    };
-    let mut report = [(empty_key, Restored::Empty); 7];
-    for (entry, key) in report.iter_mut().zip(all_keys()) {
-        let mut outcome = Restored::Empty;
-        let mut skipped = 0u8;
-        for (bank, header) in records(&layout, storage, key).into_iter().flatten() {
-            let Some(offset) = layout.bank_offset(key, bank) else {
-                continue;
-            };
-            let start = offset + RECORD_HEADER_LEN;
-            let image = storage
-                .contents()
-                .get(start..start + header.image_len as usize)
-                .unwrap_or(&[]);
-            // The image must name the slot its record is in (else loading
-            // it would fill another slot).
-            let names_slot = tables::decode_header(image)
-                .is_ok_and(|h| h.kind == key.kind && h.meta.table_id == key.table_id);
-            if !names_slot {
-                skipped += 1;
-                outcome = Restored::Rejected {
-                    error: UplinkError::HeaderMismatch,
-                };
-                continue;
-            }
-            match store.load_active(image) {
-                Ok(_) => {
-                    outcome = Restored::Loaded {
-                        sequence: header.sequence,
-                        skipped,
-                    };
-                    break;
-                }
-                Err(error) => {
-                    skipped += 1;
-                    outcome = Restored::Rejected { error };
-                }
-            }
-        }
-        *entry = (key, outcome);
-    }
-    Ok(report)
 }
 
 const _: () = assert!(

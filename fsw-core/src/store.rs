@@ -1,12 +1,17 @@
-//! The table store and its uplink state machine.
+//! The table store and its uplink state machine, over the tables'
+//! non-volatile storage.
 //!
-//! Each table slot (kind, id) has two buffers: the active one, read by the
-//! predicates, and a staging one. An upload is assembled in one fixed
-//! assembly buffer (`begin` → in-order `chunk`s), validated completely by
-//! `commit` into the staging buffer, and made active by `activate`, which
-//! only flips which buffer is active. Anything invalid, partial, out of
-//! order, overlapping or oversized is refused with its own [`UplinkError`],
-//! and the active table is never written by any of these steps.
+//! The store owns the [`Storage`]. Every table slot (kind, id) has two
+//! banks there ([`crate::nv`]): the active table's and a staging one. An
+//! upload (`begin` → in-order `chunk`s) is programmed into the staging bank
+//! as it arrives, `commit` validates it completely where it lies, and
+//! `activate` writes its record header — the single write that makes it
+//! the slot's table, in RAM and after any reset alike. Anything invalid,
+//! partial, out of order, overlapping or oversized is refused with its own
+//! [`UplinkError`], and the active bank is never written by any of these
+//! steps. RAM holds only where each active table is: the predicates read
+//! the tables in place ([`TableStore::active_surrogate`] borrows the
+//! expansion from the storage).
 //!
 //! ```text
 //!        begin            chunk* (in order)          commit (validate)
@@ -17,14 +22,19 @@
 //! A refused chunk leaves the upload where it was (the ground resends from
 //! the expected offset); so does a commit before the last byte
 //! ([`UplinkError::Incomplete`]); a commit whose image fails validation
-//! discards the upload.
+//! discards the upload, and so does a failed write to the storage.
 
+use crate::nv::{
+    MAX_SHIFT, NvLayout, RECORD_HEADER_LEN, RecordHeader, Restored, Storage, StorageError,
+    image_offset, max_image_len, newer, records,
+};
+use crate::surrogate::{EvalError, SurrogateView};
 use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
-use tables::capacity::MAX_IMAGE_LEN;
 use tables::{
-    DecisionPoint, HEADER_LEN, LimitsTable, SettleBoundaryTable, SurfaceModel, SurrogateTable,
-    TRAILER_LEN, TableError, TableHeader, TableKind, TableMeta, TablePayload, slots,
+    DecisionPoint, HEADER_LEN, InputSpec, LimitsTable, OutputSpec,
+    SURROGATE_HEAD_MAX_LEN, SettleBoundaryTable, SurfaceModel, TRAILER_LEN, TableError,
+    TableHeader, TableKind, TableMeta, TablePayload, slots,
 };
 
 /// Largest data field of an upload chunk, in bytes.
@@ -69,8 +79,8 @@ pub enum UplinkError {
     /// `chunk` or `commit` with no upload being received.
     #[error("no upload is being received")]
     NoUploadInProgress,
-    /// The announced image is larger than the assembly buffer.
-    #[error("the image of {len} bytes is larger than the {capacity}-byte assembly buffer")]
+    /// The announced image is larger than the largest image of its kind.
+    #[error("the image of {len} bytes is larger than the {capacity} bytes a table of its kind may have")]
     ImageTooLarge {
         /// Announced length.
         len: u32,
@@ -151,6 +161,10 @@ pub enum UplinkError {
         "the table could not be written to non-volatile memory; the previous table stays active"
     )]
     NotPersisted,
+    /// Writing the upload into the storage's staging bank failed (the
+    /// upload is discarded; the active table is untouched).
+    #[error("the upload could not be written to non-volatile memory; it is discarded")]
+    StorageFailed,
 }
 
 /// Where the uplink state machine is.
@@ -188,168 +202,96 @@ pub struct Installed<T> {
     pub table: T,
 }
 
-/// A table kind the store holds, with an all-zero empty value so that a
-/// store in a `static` lives in `.bss` (zero-initialised RAM) rather than
-/// in `.data` (which would also cost its size in flash).
-pub trait StoredTable: TablePayload {
-    /// The placeholder of an empty buffer (never read: see `SlotPair`).
-    const EMPTY: Self;
+/// The active surrogate of a slot, read where it is stored: the inputs and
+/// outputs parsed (under a kilobyte), the multi-indices and coefficients
+/// borrowed from the storage.
+#[derive(Debug, Clone)]
+pub struct ActiveSurrogate<'a> {
+    /// Identity, version, creation time, provenance.
+    pub meta: TableMeta,
+    /// Length of its image in bytes.
+    pub image_len: u32,
+    /// The inputs (box, measure, role).
+    pub inputs: heapless::Vec<InputSpec<f32>, { tables::capacity::MAX_INPUTS }>,
+    /// The outputs (with their error bounds).
+    pub outputs: heapless::Vec<OutputSpec<f32>, { tables::capacity::MAX_OUTPUTS }>,
+    /// Stated maximum degree of any single input.
+    pub max_degree: u8,
+    /// Multi-indices, terms × d, term-major (in the storage).
+    pub multi_indices: &'a [u8],
+    /// Coefficients, terms × m, term-major (in the storage).
+    pub coefficients: &'a [f32],
 }
 
-impl StoredTable for SurrogateTable<f32> {
-    const EMPTY: Self = SurrogateTable::empty();
-}
-
-impl StoredTable for LimitsTable {
-    const EMPTY: Self = LimitsTable::empty();
-}
-
-impl StoredTable for SettleBoundaryTable {
-    const EMPTY: Self = SettleBoundaryTable::empty();
-}
-
-const EMPTY_META: TableMeta = TableMeta {
-    table_id: 0,
-    table_version: 0,
-    creation_time_s: 0,
-    provenance_digest: [0; 32],
-};
-
-/// Active and staging buffers of one slot. A buffer is read only when its
-/// `filled` flag is set; `active` names the active buffer.
-#[derive(Debug)]
-struct SlotPair<T> {
-    buffers: [Installed<T>; 2],
-    filled: [bool; 2],
-    active: Option<usize>,
-}
-
-impl<T: StoredTable> SlotPair<T> {
-    const fn new() -> SlotPair<T> {
-        SlotPair {
-            buffers: [const {
-                Installed {
-                    meta: EMPTY_META,
-                    image_len: 0,
-                    table: T::EMPTY,
-                }
-            }; 2],
-            filled: [false; 2],
-            active: None,
-        }
-    }
-
-    fn active(&self) -> Option<&Installed<T>> {
-        let index = self.active?;
-        if *self.filled.get(index)? {
-            self.buffers.get(index)
-        } else {
-            None
-        }
-    }
-
-    fn staging_index(&self) -> usize {
-        match self.active {
-            Some(0) => 1,
-            _ => 0,
-        }
-    }
-
-    /// Decode `image` straight into the staging buffer (never through the
-    /// stack: a surrogate is ~70 KB). The buffer counts as empty until the
-    /// image has passed every check.
-    fn stage(&mut self, image: &[u8]) -> Result<(), UplinkError> {
-        let staging = self.staging_index();
-        let (Some(buffer), Some(filled)) =
-            (self.buffers.get_mut(staging), self.filled.get_mut(staging))
-        else {
-            return Err(UplinkError::UnknownTable);
-        };
-        *filled = false;
-        let header =
-            tables::decode_into(image, &mut buffer.table).map_err(UplinkError::Rejected)?;
-        buffer.meta = header.meta;
-        buffer.image_len = u32_of(image.len());
-        *filled = true;
-        Ok(())
-    }
-
-    fn clear_staging(&mut self) {
-        let staging = self.staging_index();
-        if let Some(filled) = self.filled.get_mut(staging) {
-            *filled = false;
-        }
-    }
-
-    /// Make the staging buffer active; false if it is empty.
-    fn activate(&mut self) -> bool {
-        let staging = self.staging_index();
-        if self.filled.get(staging).copied().unwrap_or(false) {
-            self.active = Some(staging);
-            true
-        } else {
-            false
-        }
+impl ActiveSurrogate<'_> {
+    /// The evaluator's view of it.
+    pub fn view(&self) -> Result<SurrogateView<'_, f32>, EvalError> {
+        SurrogateView::new(
+            &self.inputs,
+            self.outputs.len(),
+            usize::from(self.max_degree),
+            self.multi_indices,
+            self.coefficients,
+        )
     }
 }
 
-/// What the store does with a slot, whatever the kind of table in it.
-trait Slot {
-    /// Validate `image` into the staging buffer.
-    fn stage(&mut self, image: &[u8]) -> Result<(), UplinkError>;
-    /// Forget the staged table.
-    fn clear_staging(&mut self);
-    /// Make the staged table active; false if none is staged.
-    fn activate(&mut self) -> bool;
-    /// Identity of the active table.
-    fn active_meta(&self) -> Option<TableMeta>;
-    /// Bytes of the active image from `offset` into `out`.
-    fn dump(&self, offset: u32, out: &mut [u8]) -> Result<DumpChunk, UplinkError>;
-    /// Which buffer is active.
-    fn active_index(&self) -> Option<usize>;
-    /// Make `index` the active buffer again (undoing an activation).
-    fn restore_active(&mut self, index: Option<usize>);
+/// Where a slot's active table is in the storage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct ActiveRecord {
+    bank: u8,
+    shift: u8,
+    sequence: u32,
+    image_len: u32,
+    meta: TableMeta,
 }
 
-impl<T: StoredTable> Slot for SlotPair<T> {
-    fn stage(&mut self, image: &[u8]) -> Result<(), UplinkError> {
-        SlotPair::stage(self, image)
-    }
-
-    fn clear_staging(&mut self) {
-        SlotPair::clear_staging(self);
-    }
-
-    fn activate(&mut self) -> bool {
-        SlotPair::activate(self)
-    }
-
-    fn active_meta(&self) -> Option<TableMeta> {
-        self.active().map(|installed| installed.meta)
-    }
-
-    fn dump(&self, offset: u32, out: &mut [u8]) -> Result<DumpChunk, UplinkError> {
-        dump_installed(self.active(), offset, out)
-    }
-
-    fn active_index(&self) -> Option<usize> {
-        self.active
-    }
-
-    fn restore_active(&mut self, index: Option<usize>) {
-        self.active = index;
-    }
+/// The upload being received or committed: its bank, and the first bytes
+/// held back until the image's alignment shift is known.
+struct Upload {
+    bank: u8,
+    /// `None` until the shift is known (the head is in `head`).
+    shift: Option<u8>,
+    /// Sequence number its record will carry.
+    sequence: u32,
+    head: [u8; HEAD_LEN],
+    /// Bytes in `head` not yet programmed.
+    held: usize,
 }
 
-/// All table slots, the assembly buffer and the uplink state. Its size is
-/// fixed at compile time (see the README for the figure); construct it once,
-/// e.g. as a `static`, with the `const` [`TableStore::new`].
+/// Bytes held back at the start of an upload: enough to find where a
+/// surrogate's coefficients start (so that the image is placed with them
+/// on a 4-byte boundary).
+const HEAD_LEN: usize = SURROGATE_HEAD_MAX_LEN;
+
+/// Number of slots of every kind together.
+const SLOT_COUNT: usize = slots(TableKind::Surrogate)
+    + slots(TableKind::Limits)
+    + slots(TableKind::SettleBoundary);
+
+/// Index of slot `key` in layout order.
+fn slot_index(key: TableKey) -> Option<usize> {
+    if !key.has_slot() {
+        return None;
+    }
+    let id = usize::from(key.table_id);
+    Some(match key.kind {
+        TableKind::Surrogate => id,
+        TableKind::Limits => SURROGATE_SLOTS + id,
+        TableKind::SettleBoundary => SURROGATE_SLOTS + LIMITS_SLOTS + id,
+    })
+}
+
+/// The table store over its storage `S`: where each slot's active table
+/// is, and the uplink state. Its RAM is a few hundred bytes plus the
+/// held-back head of an upload; the tables stay in the storage.
 ///
 /// An upload: begin, the image in order in chunks, commit (full
-/// validation into the staging buffer), activate.
+/// validation in place), activate (the record header written).
 ///
 /// ```
 /// use fsw_core::link::MAX_CHUNK_LEN;
+/// use fsw_core::nv::{NvLayout, RamStorage};
 /// use fsw_core::store::{TableKey, TableStore, UplinkError};
 /// use tables::{SettleBoundaryTable, SurfaceModel, TableKind, TableMeta};
 ///
@@ -364,7 +306,10 @@ impl<T: StoredTable> Slot for SlotPair<T> {
 /// let mut image = [0u8; 256];
 /// let len = tables::encode(&meta, &boundary, &mut image)?;
 ///
-/// let mut store = Box::new(TableStore::new()); // ~290 KB: not on a test thread's stack
+/// // A new part (every byte erased), 2 KiB pages.
+/// let layout = NvLayout::new(2048);
+/// let storage = RamStorage::new(vec![0xff; layout.total_len()], layout.page_len());
+/// let (mut store, _) = TableStore::open(storage)?;
 /// let key = TableKey { kind: TableKind::SettleBoundary, table_id: 0 };
 /// store.begin(key, len as u32)?;
 /// for (i, chunk) in image[..len].chunks(MAX_CHUNK_LEN).enumerate() {
@@ -374,53 +319,17 @@ impl<T: StoredTable> Slot for SlotPair<T> {
 /// assert!(store.active_settle_boundary(SurfaceModel::Smooth).is_none()); // not yet active
 /// store.activate(key)?;
 /// assert_eq!(store.active_settle_boundary(SurfaceModel::Smooth).unwrap().table, boundary);
-/// // A chunk out of order is refused and changes nothing.
-/// store.begin(key, len as u32)?;
-/// assert_eq!(store.chunk(10, &image[10..20]), Err(UplinkError::OutOfOrder { expected: 0, offset: 10 }));
+/// // A reset finds it again.
+/// let (store, _) = TableStore::open(store.into_storage())?;
+/// assert_eq!(store.active_settle_boundary(SurfaceModel::Smooth).unwrap().table, boundary);
 /// # Ok::<(), Box<dyn core::error::Error>>(())
 /// ```
-pub struct TableStore {
-    slots: Slots,
-    assembly: [u8; MAX_IMAGE_LEN],
+pub struct TableStore<S> {
+    storage: S,
+    layout: NvLayout,
+    active: [Option<ActiveRecord>; SLOT_COUNT],
     state: UplinkState,
-}
-
-/// The slot pairs of every kind.
-struct Slots {
-    surrogates: [SlotPair<SurrogateTable<f32>>; SURROGATE_SLOTS],
-    limits: [SlotPair<LimitsTable>; LIMITS_SLOTS],
-    settle_boundaries: [SlotPair<SettleBoundaryTable>; SETTLE_BOUNDARY_SLOTS],
-}
-
-impl Slots {
-    /// The slot `key` (the one place that dispatches on the table kind).
-    fn get(&self, key: TableKey) -> Option<&dyn Slot> {
-        let id = usize::from(key.table_id);
-        match key.kind {
-            TableKind::Surrogate => self.surrogates.get(id).map(|s| s as &dyn Slot),
-            TableKind::Limits => self.limits.get(id).map(|s| s as &dyn Slot),
-            TableKind::SettleBoundary => self.settle_boundaries.get(id).map(|s| s as &dyn Slot),
-        }
-    }
-
-    /// The slot `key`, mutably.
-    fn get_mut(&mut self, key: TableKey) -> Option<&mut dyn Slot> {
-        let id = usize::from(key.table_id);
-        match key.kind {
-            TableKind::Surrogate => self.surrogates.get_mut(id).map(|s| s as &mut dyn Slot),
-            TableKind::Limits => self.limits.get_mut(id).map(|s| s as &mut dyn Slot),
-            TableKind::SettleBoundary => self
-                .settle_boundaries
-                .get_mut(id)
-                .map(|s| s as &mut dyn Slot),
-        }
-    }
-}
-
-impl Default for TableStore {
-    fn default() -> Self {
-        TableStore::new()
-    }
+    upload: Upload,
 }
 
 /// Bytes written by a dump step.
@@ -439,18 +348,144 @@ fn u32_of(value: usize) -> u32 {
     u32::try_from(value).unwrap_or(u32::MAX)
 }
 
-impl TableStore {
-    /// An empty store: no tables, no upload.
-    pub const fn new() -> TableStore {
-        TableStore {
-            slots: Slots {
-                surrogates: [const { SlotPair::new() }; SURROGATE_SLOTS],
-                limits: [const { SlotPair::new() }; LIMITS_SLOTS],
-                settle_boundaries: [const { SlotPair::new() }; SETTLE_BOUNDARY_SLOTS],
-            },
-            assembly: [0; MAX_IMAGE_LEN],
-            state: UplinkState::Idle,
+/// What [`TableStore::open`] found in each slot, in layout order.
+pub type RestoreReport = [(TableKey, Restored); SLOT_COUNT];
+
+/// Validate `image` completely for slot `key` in place; its header.
+/// Routed by the unchecked header; the CRC is computed once. A refusal
+/// reports what a full header check would (a CRC error before a
+/// mismatch).
+fn validate_image(key: TableKey, image: &[u8]) -> Result<TableHeader, UplinkError> {
+    let header = tables::read_header(image).map_err(UplinkError::Rejected)?;
+    if header.kind != key.kind || header.meta.table_id != key.table_id {
+        tables::decode_header(image).map_err(UplinkError::Rejected)?;
+        return Err(UplinkError::HeaderMismatch);
+    }
+    let header = match key.kind {
+        TableKind::Surrogate => {
+            let (header, parts) =
+                tables::decode_surrogate_in_place(image).map_err(UplinkError::Rejected)?;
+            // Placed by `begin`/`chunk` so that this holds for every valid
+            // image; checked, as the evaluator relies on it.
+            if bytemuck::try_cast_slice::<u8, f32>(parts.coefficient_bytes).is_err() {
+                return Err(UplinkError::StorageFailed);
+            }
+            header
         }
+        TableKind::Limits => tables::decode::<LimitsTable>(image)
+            .map_err(UplinkError::Rejected)?
+            .0,
+        TableKind::SettleBoundary => {
+            tables::decode::<SettleBoundaryTable>(image)
+                .map_err(UplinkError::Rejected)?
+                .0
+        }
+    };
+    Ok(header)
+}
+
+impl<S: Storage> TableStore<S> {
+    /// The store over `storage`, with every slot's newest valid table
+    /// active (a boot): per slot, what was found. Refused if `storage`
+    /// does not hold the layout ([`NvLayout::check`]). A new part (all
+    /// 0xFF) gives an empty store.
+    pub fn open(storage: S) -> Result<(TableStore<S>, RestoreReport), StorageError> {
+        let layout = NvLayout::new(storage.page_len());
+        layout.check(&storage)?;
+        let mut store = TableStore {
+            storage,
+            layout,
+            active: [None; SLOT_COUNT],
+            state: UplinkState::Idle,
+            upload: Upload {
+                bank: 0,
+                shift: None,
+                sequence: 0,
+                head: [0; HEAD_LEN],
+                held: 0,
+            },
+        };
+        let empty_key = TableKey {
+            kind: TableKind::Surrogate,
+            table_id: 0,
+        };
+        let mut report = [(empty_key, Restored::Empty); SLOT_COUNT];
+        for (entry, key) in report.iter_mut().zip(crate::nv::all_keys()) {
+            *entry = (key, store.restore_slot(key));
+        }
+        Ok((store, report))
+    }
+
+    /// Make the newest record of slot `key` that validates active.
+    fn restore_slot(&mut self, key: TableKey) -> Restored {
+        let mut outcome = Restored::Empty;
+        let mut skipped = 0u8;
+        for (bank, record) in records(&self.layout, &self.storage, key)
+            .into_iter()
+            .flatten()
+        {
+            let validated = self
+                .record_image(key, bank, record.shift, record.image_len)
+                .ok_or(UplinkError::Rejected(TableError::PayloadMalformed))
+                .and_then(|image| validate_image(key, image));
+            match validated {
+                Ok(header) => {
+                    if let Some(slot) = slot_index(key).and_then(|i| self.active.get_mut(i)) {
+                        *slot = Some(ActiveRecord {
+                            bank: u8::try_from(bank).unwrap_or(0),
+                            shift: record.shift,
+                            sequence: record.sequence,
+                            image_len: record.image_len,
+                            meta: header.meta,
+                        });
+                    }
+                    return Restored::Loaded {
+                        sequence: record.sequence,
+                        skipped,
+                    };
+                }
+                Err(error) => {
+                    skipped = skipped.saturating_add(1);
+                    outcome = Restored::Rejected { error };
+                }
+            }
+        }
+        outcome
+    }
+
+    /// The image of slot `key` in `bank` placed `shift` bytes after its
+    /// record header, `len` bytes long.
+    fn record_image(&self, key: TableKey, bank: usize, shift: u8, len: u32) -> Option<&[u8]> {
+        let start = image_offset(&self.layout, key, bank, shift)?;
+        self.storage
+            .contents()
+            .get(start..start.checked_add(len as usize)?)
+    }
+
+    /// The active record of slot `key`.
+    fn active_record(&self, key: TableKey) -> Option<ActiveRecord> {
+        *self.active.get(slot_index(key)?)?
+    }
+
+    /// The active image of slot `key`.
+    fn active_image(&self, key: TableKey) -> Option<&[u8]> {
+        let record = self.active_record(key)?;
+        self.record_image(
+            key,
+            usize::from(record.bank),
+            record.shift,
+            record.image_len,
+        )
+    }
+
+    /// The storage (its contents are what a reset would find).
+    pub fn storage(&self) -> &S {
+        &self.storage
+    }
+
+    /// The storage back (e.g. to open it again, as after a reset).
+    pub fn into_storage(self) -> S {
+        self.storage
     }
 
     /// Where the uplink is.
@@ -458,36 +493,68 @@ impl TableStore {
         self.state
     }
 
-    /// The active surrogate of decision point `point`.
-    pub fn active_surrogate(
-        &self,
-        point: DecisionPoint,
-    ) -> Option<&Installed<SurrogateTable<f32>>> {
-        self.slots.surrogates.get(usize::from(point.id()))?.active()
+    /// The active surrogate of decision point `point`, read in place.
+    pub fn active_surrogate(&self, point: DecisionPoint) -> Option<ActiveSurrogate<'_>> {
+        let key = TableKey {
+            kind: TableKind::Surrogate,
+            table_id: point.id(),
+        };
+        let record = self.active_record(key)?;
+        let (_, parts) = tables::read_surrogate_in_place(self.active_image(key)?).ok()?;
+        Some(ActiveSurrogate {
+            meta: record.meta,
+            image_len: record.image_len,
+            max_degree: parts.max_degree(),
+            multi_indices: parts.multi_indices,
+            coefficients: bytemuck::try_cast_slice(parts.coefficient_bytes).ok()?,
+            inputs: parts.inputs,
+            outputs: parts.outputs,
+        })
+    }
+
+    /// A small active table of slot `key`, decoded from its image.
+    fn active_small<T: TablePayload>(&self, key: TableKey) -> Option<Installed<T>> {
+        let record = self.active_record(key)?;
+        let image = self.active_image(key)?;
+        // Validated when it became active; the structure is parsed again
+        // (no CRC: a few hundred bytes, at every decision).
+        tables::read_header(image).ok()?;
+        let payload = image.get(HEADER_LEN..image.len().checked_sub(TRAILER_LEN)?)?;
+        let mut table = T::default();
+        T::parse_into(payload, &mut table).ok()?;
+        Some(Installed {
+            meta: record.meta,
+            image_len: record.image_len,
+            table,
+        })
     }
 
     /// The active limits of decision point `point`.
-    pub fn active_limits(&self, point: DecisionPoint) -> Option<&Installed<LimitsTable>> {
-        self.slots.limits.get(usize::from(point.id()))?.active()
+    pub fn active_limits(&self, point: DecisionPoint) -> Option<Installed<LimitsTable>> {
+        self.active_small(TableKey {
+            kind: TableKind::Limits,
+            table_id: point.id(),
+        })
     }
 
     /// The active settle boundary of surface model `model`.
     pub fn active_settle_boundary(
         &self,
         model: SurfaceModel,
-    ) -> Option<&Installed<SettleBoundaryTable>> {
-        self.slots
-            .settle_boundaries
-            .get(usize::from(model.id()))?
-            .active()
+    ) -> Option<Installed<SettleBoundaryTable>> {
+        self.active_small(TableKey {
+            kind: TableKind::SettleBoundary,
+            table_id: model.id(),
+        })
     }
 
     /// Identity of the active table in slot `key`, if any.
     pub fn active_meta(&self, key: TableKey) -> Option<TableMeta> {
-        self.slots.get(key)?.active_meta()
+        self.active_record(key).map(|record| record.meta)
     }
 
-    /// Open an upload of `total` bytes for slot `key`.
+    /// Open an upload of `total` bytes for slot `key`: the slot's staging
+    /// bank (the one without its active table) is erased.
     pub fn begin(&mut self, key: TableKey, total: u32) -> Result<(), UplinkError> {
         if self.state != UplinkState::Idle {
             return Err(UplinkError::UploadInProgress);
@@ -495,15 +562,35 @@ impl TableStore {
         if !key.has_slot() {
             return Err(UplinkError::UnknownTable);
         }
-        if total as usize > MAX_IMAGE_LEN {
+        let capacity = max_image_len(key.kind);
+        if total as usize > capacity {
             return Err(UplinkError::ImageTooLarge {
                 len: total,
-                capacity: u32_of(MAX_IMAGE_LEN),
+                capacity: u32_of(capacity),
             });
         }
         if (total as usize) < HEADER_LEN + TRAILER_LEN {
             return Err(UplinkError::ImageTooShort { len: total });
         }
+        let active = self.active_record(key);
+        let bank = match active {
+            Some(record) if record.bank == 0 => 1u8,
+            _ => 0u8,
+        };
+        // Newer than every record in the slot, valid or refused.
+        let newest = records(&self.layout, &self.storage, key)
+            .into_iter()
+            .flatten()
+            .map(|(_, record)| record.sequence)
+            .chain(active.map(|record| record.sequence))
+            .reduce(|a, b| if newer(b, a) { b } else { a });
+        let sequence = newest.map_or(1, |s| s.wrapping_add(1));
+        self.erase_bank(key, usize::from(bank))
+            .map_err(|_| UplinkError::StorageFailed)?;
+        self.upload.bank = bank;
+        self.upload.shift = None;
+        self.upload.sequence = sequence;
+        self.upload.held = 0;
         self.state = UplinkState::Receiving {
             key,
             total,
@@ -512,8 +599,33 @@ impl TableStore {
         Ok(())
     }
 
+    fn erase_bank(&mut self, key: TableKey, bank: usize) -> Result<(), StorageError> {
+        let offset = self
+            .layout
+            .bank_offset(key, bank)
+            .ok_or(StorageError::OutOfRange)?;
+        let page_len = self.layout.page_len();
+        let first = offset / page_len;
+        let pages = self.layout.bank_len(key.kind) / page_len;
+        for page in first..first + pages {
+            self.storage.erase(page)?;
+        }
+        Ok(())
+    }
+
+    /// Program `data` at `offset` and read it back.
+    fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
+        self.storage.program(offset, data)?;
+        let end = offset.checked_add(data.len()).ok_or(StorageError::OutOfRange)?;
+        if self.storage.contents().get(offset..end) != Some(data) {
+            return Err(StorageError::Verify);
+        }
+        Ok(())
+    }
+
     /// Append `data` at `offset`, which must be exactly the next expected
-    /// byte. A refused chunk changes nothing.
+    /// byte. A refused chunk changes nothing; a failed write discards the
+    /// upload ([`UplinkError::StorageFailed`]).
     pub fn chunk(&mut self, offset: u32, data: &[u8]) -> Result<(), UplinkError> {
         let UplinkState::Receiving {
             key,
@@ -549,10 +661,10 @@ impl TableStore {
         if end > total as usize {
             return Err(UplinkError::ChunkBeyondEnd { total });
         }
-        let Some(destination) = self.assembly.get_mut(start..end) else {
-            return Err(UplinkError::ChunkBeyondEnd { total });
-        };
-        tables::copy_bytes(destination, data);
+        if self.store_chunk(key, start, data, end == total as usize).is_err() {
+            self.state = UplinkState::Idle;
+            return Err(UplinkError::StorageFailed);
+        }
         self.state = UplinkState::Receiving {
             key,
             total,
@@ -561,8 +673,54 @@ impl TableStore {
         Ok(())
     }
 
-    /// Validate the assembled image completely and place it in the slot's
-    /// staging buffer. On any failure the upload is discarded.
+    /// Program the chunk `data` at image offset `start`: held back in the
+    /// head until the shift is known (the head full or the image
+    /// complete), then written where it belongs.
+    fn store_chunk(
+        &mut self,
+        key: TableKey,
+        start: usize,
+        data: &[u8],
+        last: bool,
+    ) -> Result<(), StorageError> {
+        let bank = usize::from(self.upload.bank);
+        let mut rest = data;
+        if self.upload.shift.is_none() {
+            let held = self.upload.held;
+            let room = HEAD_LEN.saturating_sub(held);
+            let (into_head, after) = rest.split_at(room.min(rest.len()));
+            if let Some(target) = self.upload.head.get_mut(held..held + into_head.len()) {
+                tables::copy_bytes(target, into_head);
+            }
+            self.upload.held = held + into_head.len();
+            rest = after;
+            if self.upload.held < HEAD_LEN && !last {
+                return Ok(());
+            }
+            let head = self.upload.head.get(..self.upload.held).unwrap_or(&[]);
+            let shift = match key.kind {
+                TableKind::Surrogate => tables::surrogate_coefficient_offset(head)
+                    .map_or(0, |offset| (4 - (RECORD_HEADER_LEN + offset) % 4) % 4),
+                _ => 0,
+            };
+            let shift = u8::try_from(shift.min(MAX_SHIFT)).unwrap_or(0);
+            let at = image_offset(&self.layout, key, bank, shift).ok_or(StorageError::OutOfRange)?;
+            let head = self.upload.head;
+            let held = self.upload.held;
+            self.program(at, head.get(..held).unwrap_or(&[]))?;
+            self.upload.shift = Some(shift);
+        }
+        if rest.is_empty() {
+            return Ok(());
+        }
+        let shift = self.upload.shift.unwrap_or(0);
+        let image_start = image_offset(&self.layout, key, bank, shift).ok_or(StorageError::OutOfRange)?;
+        let written = start + (data.len() - rest.len());
+        self.program(image_start + written, rest)
+    }
+
+    /// Validate the received image completely where it was written. On
+    /// any failure the upload is discarded.
     pub fn commit(&mut self) -> Result<TableHeader, UplinkError> {
         let UplinkState::Receiving {
             key,
@@ -576,26 +734,24 @@ impl TableStore {
             return Err(UplinkError::Incomplete { received, total });
         }
         self.state = UplinkState::Idle;
-        let header = self.install_staging(key, total as usize)?;
+        let shift = self.upload.shift.ok_or(UplinkError::StorageFailed)?;
+        let image = self
+            .record_image(key, usize::from(self.upload.bank), shift, total)
+            .ok_or(UplinkError::StorageFailed)?;
+        let header = validate_image(key, image)?;
         self.state = UplinkState::Committed { key, header };
         Ok(header)
     }
 
-    /// Decode the first `len` assembly bytes as a table for `key` into the
-    /// slot's staging buffer.
-    fn install_staging(&mut self, key: TableKey, len: usize) -> Result<TableHeader, UplinkError> {
-        let image = self.assembly.get(..len).ok_or(UplinkError::ImageTooLarge {
-            len: u32_of(len),
-            capacity: u32_of(MAX_IMAGE_LEN),
-        })?;
-        stage_image(&mut self.slots, key, image)
-    }
-
-    /// Make the committed table of slot `key` active. The previously active
-    /// table becomes the staging buffer (overwritten by the next commit).
+    /// Make the committed table of slot `key` active: its record header is
+    /// written (the single write that switches tables, after a reset too).
+    /// If that write fails — a power loss included — the previous table
+    /// stays active and [`UplinkError::NotPersisted`] is returned; the
+    /// upload is discarded either way.
     pub fn activate(&mut self, key: TableKey) -> Result<(), UplinkError> {
         let UplinkState::Committed {
-            key: committed_key, ..
+            key: committed_key,
+            header,
         } = self.state
         else {
             return Err(UplinkError::NothingToActivate);
@@ -603,55 +759,48 @@ impl TableStore {
         if committed_key != key {
             return Err(UplinkError::NothingToActivate);
         }
-        let activated = self.slots.get_mut(key).is_some_and(|slot| slot.activate());
-        if !activated {
-            return Err(UplinkError::NothingToActivate);
-        }
         self.state = UplinkState::Idle;
-        Ok(())
-    }
-
-    /// [`Self::activate`], then write the newly active table to `storage`
-    /// ([`crate::nv::persist`]) so that it survives a reset. If the write
-    /// fails (a power loss included) the previously active table is made
-    /// active again and [`UplinkError::NotPersisted`] is returned: what is
-    /// active always matches what a reset would restore.
-    pub fn activate_persisted(
-        &mut self,
-        key: TableKey,
-        storage: &mut dyn crate::nv::Storage,
-    ) -> Result<u32, UplinkError> {
-        let previous = self
-            .slots
-            .get(key)
-            .ok_or(UplinkError::NothingToActivate)?
-            .active_index();
-        self.activate(key)?;
-        match crate::nv::persist(self, key, storage) {
-            Ok(sequence) => Ok(sequence),
-            Err(_) => {
-                if let Some(slot) = self.slots.get_mut(key) {
-                    slot.restore_active(previous);
-                }
-                Err(UplinkError::NotPersisted)
-            }
+        let bank = usize::from(self.upload.bank);
+        let shift = self.upload.shift.ok_or(UplinkError::NotPersisted)?;
+        let image_len = u32_of(header.image_len());
+        let image = self
+            .record_image(key, bank, shift, image_len)
+            .ok_or(UplinkError::NotPersisted)?;
+        let record = RecordHeader {
+            key,
+            shift,
+            sequence: self.upload.sequence,
+            image_len,
+            image_crc: tables::crc32(image),
+        };
+        let offset = self
+            .layout
+            .bank_offset(key, bank)
+            .ok_or(UplinkError::NotPersisted)?;
+        self.program(offset, &record.encode())
+            .map_err(|_| UplinkError::NotPersisted)?;
+        if let Some(slot) = slot_index(key).and_then(|i| self.active.get_mut(i)) {
+            *slot = Some(ActiveRecord {
+                bank: self.upload.bank,
+                shift,
+                sequence: record.sequence,
+                image_len,
+                meta: header.meta,
+            });
         }
+        Ok(())
     }
 
     /// Drop any open or committed upload. Active tables are untouched.
     pub fn abort(&mut self) {
-        if let UplinkState::Committed { key, .. } = self.state
-            && let Some(slot) = self.slots.get_mut(key)
-        {
-            slot.clear_staging();
-        }
         self.state = UplinkState::Idle;
     }
 
-    /// Boot-time load of an image kept in non-volatile memory: validated
-    /// exactly like an upload, then made active. Refused while an upload is
+    /// Upload `image` into its slot and make it active in one call (what
+    /// the uplink does in steps): for tables carried in the flight
+    /// software image, installed at first boot. Refused while an upload is
     /// open.
-    pub fn load_active(&mut self, image: &[u8]) -> Result<TableHeader, UplinkError> {
+    pub fn install(&mut self, image: &[u8]) -> Result<TableHeader, UplinkError> {
         if self.state != UplinkState::Idle {
             return Err(UplinkError::UploadInProgress);
         }
@@ -664,66 +813,43 @@ impl TableStore {
             tables::decode_header(image).map_err(UplinkError::Rejected)?;
             return Err(UplinkError::UnknownTable);
         }
-        if image.len() > MAX_IMAGE_LEN {
-            return Err(UplinkError::ImageTooLarge {
-                len: u32_of(image.len()),
-                capacity: u32_of(MAX_IMAGE_LEN),
-            });
+        let result = self.begin(key, u32_of(image.len())).and_then(|()| {
+            for (index, piece) in image.chunks(MAX_CHUNK_LEN).enumerate() {
+                self.chunk(u32_of(index * MAX_CHUNK_LEN), piece)?;
+            }
+            let header = self.commit()?;
+            self.activate(key)?;
+            Ok(header)
+        });
+        if result.is_err() {
+            self.abort();
         }
-        // Staged straight from the image (no copy into the assembly buffer).
-        let header = stage_image(&mut self.slots, key, image)?;
-        self.state = UplinkState::Committed { key, header };
-        self.activate(key)?;
-        Ok(header)
+        result
     }
 
     /// Write bytes of the active image of slot `key`, from `offset`, into
-    /// `out` (as many as fit and exist). The image is re-encoded from the
-    /// decoded table, which reproduces the uploaded bytes exactly because
-    /// only canonical encodings are accepted.
+    /// `out` (as many as fit and exist), read from the storage.
     pub fn dump(
         &self,
         key: TableKey,
         offset: u32,
         out: &mut [u8],
     ) -> Result<DumpChunk, UplinkError> {
-        self.slots
-            .get(key)
-            .ok_or(UplinkError::UnknownTable)?
-            .dump(offset, out)
+        if !key.has_slot() {
+            return Err(UplinkError::UnknownTable);
+        }
+        let image = self.active_image(key).ok_or(UplinkError::NoActiveTable)?;
+        let total = u32_of(image.len());
+        if offset >= total {
+            return Err(UplinkError::DumpOutOfRange { total });
+        }
+        let len = (total - offset).min(u32_of(out.len()));
+        let source = image
+            .get(offset as usize..(offset + len) as usize)
+            .unwrap_or(&[]);
+        if let Some(target) = out.get_mut(..source.len()) {
+            tables::copy_bytes(target, source);
+        }
+        Ok(DumpChunk { offset, len, total })
     }
-}
-
-/// Decode `image` as a table for `key` into the slot's staging buffer.
-/// Routed by the unchecked header; staging checks everything, the CRC
-/// once. A refusal here reports what a full header check would (a CRC
-/// error before a mismatch).
-fn stage_image(slots: &mut Slots, key: TableKey, image: &[u8]) -> Result<TableHeader, UplinkError> {
-    let header = tables::read_header(image).map_err(UplinkError::Rejected)?;
-    if header.kind != key.kind || header.meta.table_id != key.table_id {
-        tables::decode_header(image).map_err(UplinkError::Rejected)?;
-        return Err(UplinkError::HeaderMismatch);
-    }
-    slots
-        .get_mut(key)
-        .ok_or(UplinkError::UnknownTable)?
-        .stage(image)?;
-    Ok(header)
-}
-
-fn dump_installed<T: TablePayload>(
-    installed: Option<&Installed<T>>,
-    offset: u32,
-    out: &mut [u8],
-) -> Result<DumpChunk, UplinkError> {
-    let installed = installed.ok_or(UplinkError::NoActiveTable)?;
-    let total = installed.image_len;
-    if offset >= total {
-        return Err(UplinkError::DumpOutOfRange { total });
-    }
-    let len = (total - offset).min(u32_of(out.len()));
-    let window = out.get_mut(..len as usize).unwrap_or(&mut []);
-    tables::encode_window(&installed.meta, &installed.table, offset as usize, window)
-        .map_err(UplinkError::Rejected)?;
-    Ok(DumpChunk { offset, len, total })
 }

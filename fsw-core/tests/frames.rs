@@ -6,7 +6,7 @@ use fsw_core::link::{
     Command, FrameError, MAX_CHUNK_LEN, MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame,
     handle_frame,
 };
-use fsw_core::store::{TableKey, TableStore, UplinkError};
+use fsw_core::store::{TableKey, UplinkError};
 use proptest::prelude::*;
 use tables::TableKind;
 use test_support::{exchange, frame, unchecked_frame as oversized_frame};
@@ -136,7 +136,7 @@ fn a_table_upload_dump_and_decision_over_frames() {
     let len = tables::encode(&meta, &limits, &mut image).unwrap();
     image.truncate(len);
 
-    let mut store = Box::new(TableStore::new());
+    let mut store = test_support::store();
     let mut reply = exchange(
         &mut store,
         &Command::Begin {
@@ -255,7 +255,7 @@ proptest! {
 
     #[test]
     fn random_command_frames_never_panic_the_handler(mut bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
-        let mut store = Box::new(TableStore::new());
+        let mut store = test_support::store();
         let mut reply = vec![0u8; MAX_FRAME_LEN];
         let n = handle_frame(&mut store, &mut fsw_core::DecisionWorkspace::new(), &mut bytes, &mut reply).unwrap();
         prop_assert!(n <= MAX_FRAME_LEN);
@@ -283,11 +283,16 @@ fn trailing_bytes_after_a_message_are_rejected() {
 /// bytes (`encode_frame` itself refuses such a message).
 #[test]
 fn over_length_frames_and_chunks_are_refused_with_their_own_errors() {
-    let mut store = TableStore::new();
+    // A surrogate: an image of 2,000 bytes is within its capacity.
+    const SURROGATE_KEY: TableKey = TableKey {
+        kind: TableKind::Surrogate,
+        table_id: 0,
+    };
+    let mut store = test_support::store();
     let begin = exchange(
         &mut store,
         &Command::Begin {
-            key: KEY,
+            key: SURROGATE_KEY,
             total: 2000,
         },
     );
@@ -321,7 +326,7 @@ fn over_length_frames_and_chunks_are_refused_with_their_own_errors() {
     assert_eq!(
         store.state(),
         fsw_core::UplinkState::Receiving {
-            key: KEY,
+            key: SURROGATE_KEY,
             total: 2000,
             received: 0
         }

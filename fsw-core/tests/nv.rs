@@ -1,18 +1,19 @@
 //! The tables in non-volatile memory: a reset restores exactly what was
-//! active, a power loss at any write leaves the old table or the new one
-//! (never a mix, never none), a damaged record falls back to the other
-//! bank, and an activation over the link is acknowledged only once stored.
+//! active, a power loss at any write of an upload leaves the old table or
+//! the new one (never a mix, never none), a damaged record falls back to
+//! the other bank, an activation over the link is acknowledged only once
+//! stored, and a surrogate is read where it is stored.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use fsw_core::DecisionWorkspace;
-use fsw_core::link::{Command, MAX_FRAME_LEN, Telemetry, decode_frame, handle_frame_persisted};
+use fsw_core::link::{Command, MAX_FRAME_LEN, Telemetry, decode_frame, handle_frame};
 use fsw_core::nv::{
-    NvLayout, RamStorage, Restored, SimulatedFlash, Storage, StorageError, persist, restore,
+    HostMemory, NvLayout, RamStorage, Restored, SimulatedFlash, Storage, StorageError,
 };
 use fsw_core::store::{TableKey, TableStore, UplinkError};
-use tables::{Measure, SurfaceModel, TableKind};
-use test_support::{SplitMix64, dump_all, frame, image, install, random_surrogate, to_f32};
+use tables::{DecisionPoint, Measure, SurfaceModel, SurrogateTable, TableKind};
+use test_support::{SplitMix64, frame, image, install, random_surrogate, to_f32};
 
 const PAGE: usize = 512;
 const SURROGATE_0: TableKey = TableKey {
@@ -20,46 +21,61 @@ const SURROGATE_0: TableKey = TableKey {
     table_id: 0,
 };
 
-fn blank() -> Vec<u8> {
-    vec![0xff; NvLayout::new(PAGE).total_len()]
+type Flash = SimulatedFlash<HostMemory>;
+
+fn blank() -> HostMemory {
+    HostMemory::erased(NvLayout::new(PAGE).total_len())
 }
 
-/// A surrogate image for slot 0 (a different one per seed).
-fn surrogate_image(seed: u64) -> Vec<u8> {
+/// A store over `memory` as flash, losing power at write `cut` if given.
+fn open(memory: HostMemory, cut: Option<u32>) -> TableStore<Flash> {
+    TableStore::open(SimulatedFlash::new(memory, PAGE, cut))
+        .unwrap()
+        .0
+}
+
+/// The surrogate table of slot 0 for a seed (a different one per seed).
+fn surrogate(seed: u64) -> SurrogateTable<f32> {
     let mut rng = SplitMix64::new(seed);
-    let table = to_f32(&random_surrogate(&mut rng, 3, 2, 3, &[Measure::Uniform]));
-    image(&table, 0)
+    to_f32(&random_surrogate(&mut rng, 3, 2, 3, &[Measure::Uniform]))
 }
 
-/// A store with `image` uploaded and committed, not yet activated, over an
-/// active `previous` (if any).
-fn committed(previous: Option<&[u8]>, image: &[u8]) -> Box<TableStore> {
-    let mut store = test_support::store();
-    if let Some(previous) = previous {
-        store.load_active(previous).unwrap();
-    }
-    store.begin(SURROGATE_0, image.len() as u32).unwrap();
+fn surrogate_image(seed: u64) -> Vec<u8> {
+    image(&surrogate(seed), 0)
+}
+
+/// Upload `image` to slot 0 in 200-byte chunks, step by step; the first
+/// refusal.
+fn upload(store: &mut TableStore<Flash>, image: &[u8]) -> Result<(), UplinkError> {
+    store.begin(SURROGATE_0, image.len() as u32)?;
     for (n, chunk) in image.chunks(200).enumerate() {
-        store.chunk((n * 200) as u32, chunk).unwrap();
+        store.chunk((n * 200) as u32, chunk)?;
     }
-    store.commit().unwrap();
-    store
+    store.commit()?;
+    store.activate(SURROGATE_0)
 }
 
-/// The active surrogate image after a reset with `storage`.
-fn after_reset(storage: &dyn Storage) -> Option<Vec<u8>> {
-    let mut store = test_support::store();
-    restore(&mut store, storage).unwrap();
-    dump_all(&store, SURROGATE_0)
+/// The active surrogate image after a reset with `memory`.
+fn after_reset(memory: HostMemory) -> Option<Vec<u8>> {
+    dump_all_of(&open(memory, None), SURROGATE_0)
+}
+
+fn dump_all_of(store: &TableStore<Flash>, key: TableKey) -> Option<Vec<u8>> {
+    let mut image = Vec::new();
+    let mut buf = [0u8; 37];
+    while let Ok(chunk) = store.dump(key, image.len() as u32, &mut buf) {
+        image.extend_from_slice(&buf[..chunk.len as usize]);
+        if image.len() == chunk.total as usize {
+            return Some(image);
+        }
+    }
+    None
 }
 
 #[test]
 fn a_reset_restores_every_active_table_exactly() {
-    let mut bytes = blank();
-    let mut flash = SimulatedFlash::new(&mut bytes, PAGE, None);
     let mut store = test_support::store();
-    let surrogate = surrogate_image(1);
-    store.load_active(&surrogate).unwrap();
+    store.install(&surrogate_image(1)).unwrap();
     install(&mut store, 0, &test_support::decision_limits());
     install(
         &mut store,
@@ -77,11 +93,8 @@ fn a_reset_restores_every_active_table_exactly() {
             table_id: SurfaceModel::NominalRocks.id(),
         },
     ];
-    for key in keys {
-        assert_eq!(persist(&store, key, &mut flash), Ok(1));
-    }
-    let mut rebooted = test_support::store();
-    let report = restore(&mut rebooted, &flash).unwrap();
+    let memory = store.storage().contents().to_vec();
+    let (rebooted, report) = TableStore::open(RamStorage::new(memory, 2048)).unwrap();
     for (key, outcome) in report {
         let expected = if keys.contains(&key) {
             Restored::Loaded {
@@ -92,90 +105,117 @@ fn a_reset_restores_every_active_table_exactly() {
             Restored::Empty
         };
         assert_eq!(outcome, expected, "{key:?}");
-        assert_eq!(dump_all(&rebooted, key), dump_all(&store, key), "{key:?}");
+        let mut a = [0u8; 64];
+        let mut b = [0u8; 64];
+        assert_eq!(
+            rebooted.dump(key, 0, &mut a).map(|c| (c, a)),
+            store.dump(key, 0, &mut b).map(|c| (c, b)),
+            "{key:?}"
+        );
     }
+    assert_eq!(
+        rebooted.active_limits(DecisionPoint::Deployment).unwrap().table,
+        test_support::decision_limits()
+    );
 }
 
-/// Power lost at every write of an activation, for the first record of a
-/// slot and for a slot whose banks already hold two: the reset restores
-/// the table active before, and the store reverts to it at once.
+/// Power lost at every write of an upload — the erases of the staging
+/// bank, every chunk, the record header — for the first table of a slot
+/// and for a slot whose banks already hold two: the store keeps the table
+/// active before, and so does a reset.
 #[test]
 fn a_power_loss_at_any_write_leaves_the_old_table_or_the_new_never_a_mix() {
     let versions: Vec<Vec<u8>> = (1..=3).map(surrogate_image).collect();
-    let mut baseline = blank();
-    {
-        let mut flash = SimulatedFlash::new(&mut baseline, PAGE, None);
-        let store = committed(None, &versions[0]);
-        let mut store = store;
-        store.activate_persisted(SURROGATE_0, &mut flash).unwrap();
-    }
-    // History: v1 stored (one bank used); the next activation writes v2
-    // into the other bank. Then, with v1 and v2 stored, v3 overwrites the
-    // bank of v1.
-    let mut with_two = baseline.clone();
-    {
-        let mut flash = SimulatedFlash::new(&mut with_two, PAGE, None);
-        let mut store = committed(Some(&versions[0]), &versions[1]);
-        assert_eq!(store.activate_persisted(SURROGATE_0, &mut flash), Ok(2));
-    }
+    let mut store = open(blank(), None);
+    upload(&mut store, &versions[0]).unwrap();
+    let with_one = store.into_storage().into_inner();
+    // With v1 and v2 stored, v3 overwrites the bank of v1.
+    let mut store = open(with_one.clone(), None);
+    upload(&mut store, &versions[1]).unwrap();
+    let with_two = store.into_storage().into_inner();
     for (stored, old, new) in [
-        (&baseline, &versions[0], &versions[1]),
+        (&with_one, &versions[0], &versions[1]),
         (&with_two, &versions[1], &versions[2]),
     ] {
-        // Writes of a complete activation.
-        let mut bytes = stored.clone();
-        let mut flash = SimulatedFlash::new(&mut bytes, PAGE, None);
-        let mut store = committed(Some(old), new);
-        store.activate_persisted(SURROGATE_0, &mut flash).unwrap();
-        let writes = flash.writes();
-        assert_eq!(after_reset(&flash).as_ref(), Some(new));
+        // Writes of a complete upload.
+        let mut store = open(stored.clone(), None);
+        upload(&mut store, new).unwrap();
+        let writes = store.storage().writes();
+        assert_eq!(after_reset(store.into_storage().into_inner()).as_ref(), Some(new));
         assert!(
             writes > 100,
             "{writes} writes: erases of the bank, then the image and header"
         );
         for cut in 0..writes {
-            let mut bytes = stored.clone();
-            let mut flash = SimulatedFlash::new(&mut bytes, PAGE, Some(cut));
-            let mut store = committed(Some(old), new);
+            let mut store = open(stored.clone(), Some(cut));
+            assert_eq!(dump_all_of(&store, SURROGATE_0).as_ref(), Some(old));
+            let refusal = upload(&mut store, new).unwrap_err();
+            // The record header is the last write: only cutting it refuses
+            // the activation itself.
+            let expected = if cut + 1 == writes {
+                UplinkError::NotPersisted
+            } else {
+                UplinkError::StorageFailed
+            };
+            assert_eq!(refusal, expected, "cut at write {cut}");
             assert_eq!(
-                store.activate_persisted(SURROGATE_0, &mut flash),
-                Err(UplinkError::NotPersisted),
-                "cut at write {cut}"
-            );
-            assert_eq!(
-                dump_all(&store, SURROGATE_0).as_ref(),
+                dump_all_of(&store, SURROGATE_0).as_ref(),
                 Some(old),
                 "cut at {cut}: RAM"
             );
-            // The new record becomes valid with its header, the last
-            // write: any cut before leaves the old table.
             assert_eq!(
-                after_reset(&flash).as_ref(),
+                after_reset(store.into_storage().into_inner()).as_ref(),
                 Some(old),
-                "cut at write {cut}"
+                "cut at write {cut}: after a reset"
             );
         }
     }
 }
 
+/// A committed upload that was never activated is not a table after a
+/// reset, and an aborted one leaves the active table readable.
+#[test]
+fn only_an_activation_changes_the_table() {
+    let (v1, v2) = (surrogate_image(1), surrogate_image(2));
+    let mut store = open(blank(), None);
+    upload(&mut store, &v1).unwrap();
+    store.begin(SURROGATE_0, v2.len() as u32).unwrap();
+    for (n, chunk) in v2.chunks(200).enumerate() {
+        store.chunk((n * 200) as u32, chunk).unwrap();
+    }
+    store.commit().unwrap();
+    assert_eq!(dump_all_of(&store, SURROGATE_0), Some(v1.clone()));
+    let memory = store.storage().contents().to_vec();
+    let (rebooted, _) = TableStore::open(RamStorage::new(memory, PAGE)).unwrap();
+    let mut buf = vec![0u8; v1.len()];
+    rebooted.dump(SURROGATE_0, 0, &mut buf).unwrap();
+    assert_eq!(buf, v1);
+    store.abort();
+    assert_eq!(
+        store.activate(SURROGATE_0),
+        Err(UplinkError::NothingToActivate)
+    );
+    assert_eq!(dump_all_of(&store, SURROGATE_0), Some(v1));
+}
+
 #[test]
 fn a_damaged_record_falls_back_to_the_other_bank() {
     let (v1, v2) = (surrogate_image(1), surrogate_image(2));
-    let mut bytes = blank();
-    let layout = NvLayout::new(PAGE);
-    {
-        let mut flash = SimulatedFlash::new(&mut bytes, PAGE, None);
-        let mut store = committed(None, &v1);
-        store.activate_persisted(SURROGATE_0, &mut flash).unwrap();
-        let mut store = committed(Some(&v1), &v2);
-        store.activate_persisted(SURROGATE_0, &mut flash).unwrap();
-    }
-    // v2 is in bank 1; one flipped bit of its image.
-    let newest = layout.bank_offset(SURROGATE_0, 1).unwrap() + 24 + v2.len() / 2;
-    bytes[newest] ^= 0x04;
-    let storage = RamStorage::new(&mut bytes, PAGE);
-    let mut store = test_support::store();
-    let report = restore(&mut store, &storage).unwrap();
+    let mut store = open(blank(), None);
+    upload(&mut store, &v1).unwrap();
+    upload(&mut store, &v2).unwrap();
+    let mut bytes = store.into_storage().into_inner();
+    let find = |bytes: &HostMemory, image: &[u8]| {
+        bytes
+            .as_ref()
+            .windows(image.len())
+            .position(|w| w == image)
+            .unwrap()
+    };
+    // One flipped bit in the middle of v2's image.
+    let newest = find(&bytes, &v2) + v2.len() / 2;
+    bytes.as_mut()[newest] ^= 0x04;
+    let (store, report) = TableStore::open(RamStorage::new(bytes.clone(), PAGE)).unwrap();
     assert_eq!(
         report[0],
         (
@@ -186,73 +226,119 @@ fn a_damaged_record_falls_back_to_the_other_bank() {
             }
         )
     );
-    assert_eq!(dump_all(&store, SURROGATE_0), Some(v1.clone()));
-    // Both damaged: nothing restored, the slot stays as it was.
-    let oldest = layout.bank_offset(SURROGATE_0, 0).unwrap() + 24 + v1.len() / 2;
-    bytes[oldest] ^= 0x04;
-    let storage = RamStorage::new(&mut bytes, PAGE);
-    let mut store = test_support::store();
-    let report = restore(&mut store, &storage).unwrap();
+    let mut buf = vec![0u8; v1.len()];
+    store.dump(SURROGATE_0, 0, &mut buf).unwrap();
+    assert_eq!(buf, v1);
+    // Both damaged: nothing restored.
+    let oldest = find(&bytes, &v1) + v1.len() / 2;
+    bytes.as_mut()[oldest] ^= 0x04;
+    let (store, report) = TableStore::open(RamStorage::new(bytes, PAGE)).unwrap();
     assert_eq!(report[0], (SURROGATE_0, Restored::Empty));
-    assert_eq!(dump_all(&store, SURROGATE_0), None);
+    assert_eq!(
+        store.dump(SURROGATE_0, 0, &mut buf),
+        Err(UplinkError::NoActiveTable)
+    );
 }
 
 #[test]
-fn a_storage_smaller_than_the_layout_is_refused() {
+fn a_storage_smaller_than_the_layout_or_misaligned_is_refused() {
     let needed = NvLayout::new(PAGE).total_len();
-    let mut bytes = vec![0xff; needed - PAGE];
-    let mut storage = RamStorage::new(&mut bytes, PAGE);
-    let mut store = committed(None, &surrogate_image(1));
-    store.activate(SURROGATE_0).unwrap();
+    let small = RamStorage::new(HostMemory::erased(needed - PAGE), PAGE);
     assert_eq!(
-        persist(&store, SURROGATE_0, &mut storage),
-        Err(StorageError::TooSmall {
+        TableStore::open(small).err(),
+        Some(StorageError::TooSmall {
             needed: needed as u32,
             available: (needed - PAGE) as u32
         })
     );
-    let mut other = test_support::store();
-    assert!(restore(&mut other, &storage).is_err());
+    let mut memory = HostMemory::erased(needed + 4);
+    let shifted = RamStorage::new(&mut memory.as_mut()[1..needed + 1], PAGE);
+    assert_eq!(
+        TableStore::open(shifted).err(),
+        Some(StorageError::Misaligned)
+    );
+    let odd_pages = RamStorage::new(HostMemory::erased(needed * 2), 510);
+    assert_eq!(
+        TableStore::open(odd_pages).err(),
+        Some(StorageError::Misaligned)
+    );
+}
+
+/// A surrogate is evaluated where it is stored: whatever the offset of
+/// its coefficients in the image (names of other lengths move it), they
+/// are placed on a 4-byte boundary and read as the table's values.
+#[test]
+fn a_surrogate_is_read_in_place_for_every_alignment_of_its_coefficients() {
+    let mut residues = std::collections::BTreeSet::new();
+    for name_len in 1..=8 {
+        let mut table = surrogate(7);
+        table.inputs[0].name = heapless::String::try_from(&"abcdefgh"[..name_len]).unwrap();
+        let image = image(&table, 0);
+        let offset = tables::surrogate_coefficient_offset(&image).unwrap();
+        residues.insert(offset % 4);
+        let mut store = test_support::store();
+        store.install(&image).unwrap();
+        let active = store.active_surrogate(DecisionPoint::Deployment).unwrap();
+        assert_eq!(active.coefficients, &table.coefficients[..]);
+        assert_eq!(active.multi_indices, &table.multi_indices[..]);
+        assert_eq!(active.inputs, table.inputs);
+        let base = store.storage().contents().as_ptr() as usize;
+        let at = active.coefficients.as_ptr() as usize - base;
+        assert_eq!(at % 4, 0, "coefficients at storage offset {at}");
+        // And after a reset.
+        let memory = store.storage().contents().to_vec();
+        let (rebooted, _) = TableStore::open(RamStorage::new(memory, 2048)).unwrap();
+        let active = rebooted
+            .active_surrogate(DecisionPoint::Deployment)
+            .unwrap();
+        assert_eq!(active.coefficients, &table.coefficients[..]);
+    }
+    assert_eq!(residues.len(), 4, "every residue of the offset was tried");
 }
 
 /// Over the link: ACTIVATE answers only once the table is stored; with the
-/// power lost during the write it is refused and the old table stays.
+/// power lost writing the record header it is refused and the old table
+/// stays.
 #[test]
 fn an_activation_over_the_link_is_acknowledged_once_stored() {
     let (v1, v2) = (surrogate_image(1), surrogate_image(2));
     let mut workspace = Box::new(DecisionWorkspace::new());
-    let send = |store: &mut TableStore,
+    let send = |store: &mut TableStore<Flash>,
                 workspace: &mut DecisionWorkspace,
-                storage: &mut dyn Storage,
                 command: &Command<'_>|
      -> String {
         let mut request = frame(command);
         let mut reply = vec![0u8; MAX_FRAME_LEN];
-        let len =
-            handle_frame_persisted(store, workspace, storage, &mut request, &mut reply).unwrap();
+        let len = handle_frame(store, workspace, &mut request, &mut reply).unwrap();
         let telemetry: Telemetry<'_> = decode_frame(&mut reply[..len]).unwrap();
         format!("{telemetry:?}")
     };
-    let mut bytes = blank();
-    let mut flash = SimulatedFlash::new(&mut bytes, PAGE, None);
-    let mut store = test_support::store();
+    let mut store = open(blank(), None);
     for command in fsw_core::link::upload_commands(SURROGATE_0, &v1, 0) {
-        let answer = send(&mut store, &mut workspace, &mut flash, &command);
+        let answer = send(&mut store, &mut workspace, &command);
         assert!(
             answer == "Ack" || answer.starts_with("Committed"),
             "{answer}"
         );
     }
-    assert_eq!(after_reset(&flash), Some(v1.clone()));
-    // The power is lost on the third write of the next activation.
-    let mut flash = SimulatedFlash::new(&mut bytes, PAGE, Some(2));
+    let stored = store.into_storage().into_inner();
+    assert_eq!(after_reset(stored.clone()), Some(v1.clone()));
+    // Writes of the next upload, then the same with the power lost on the
+    // last (the record header).
+    let mut store = open(stored.clone(), None);
+    for command in fsw_core::link::upload_commands(SURROGATE_0, &v2, 0) {
+        send(&mut store, &mut workspace, &command);
+    }
+    let writes = store.storage().writes();
+    let mut store = open(stored, Some(writes - 1));
     let mut answers = Vec::new();
     for command in fsw_core::link::upload_commands(SURROGATE_0, &v2, 0) {
-        answers.push(send(&mut store, &mut workspace, &mut flash, &command));
+        answers.push(send(&mut store, &mut workspace, &command));
     }
     assert_eq!(answers.last().unwrap(), "Nak(NotPersisted)");
-    assert_eq!(dump_all(&store, SURROGATE_0), Some(v1.clone()));
-    assert_eq!(after_reset(&flash), Some(v1));
+    assert!(answers[..answers.len() - 1].iter().all(|a| a == "Ack" || a.starts_with("Committed")));
+    assert_eq!(dump_all_of(&store, SURROGATE_0), Some(v1.clone()));
+    assert_eq!(after_reset(store.into_storage().into_inner()), Some(v1));
 }
 
 proptest::proptest! {
@@ -269,27 +355,26 @@ proptest::proptest! {
         let mut bytes = blank();
         let mut rng = SplitMix64::new(seed);
         if seed % 2 == 0 {
-            for b in bytes.iter_mut() {
+            for b in bytes.as_mut().iter_mut() {
                 *b = (rng.next_u64() & 0xff) as u8;
             }
         } else {
-            let mut flash = SimulatedFlash::new(&mut bytes, PAGE, None);
-            let mut store = committed(None, &surrogate_image(seed));
-            store.activate_persisted(SURROGATE_0, &mut flash).unwrap();
+            let mut store = open(bytes, None);
+            upload(&mut store, &surrogate_image(seed)).unwrap();
+            bytes = store.into_storage().into_inner();
         }
         for (at, value) in damage {
-            let at = at % bytes.len();
-            bytes[at] = value;
+            let at = at % bytes.as_ref().len();
+            bytes.as_mut()[at] = value;
         }
-        let storage = RamStorage::new(&mut bytes, PAGE);
-        let mut store = test_support::store();
-        let report = restore(&mut store, &storage).unwrap();
+        let (store, report) = TableStore::open(RamStorage::new(bytes, PAGE)).unwrap();
         for (key, outcome) in report {
+            let mut buf = vec![0u8; 40_000];
             if let Restored::Loaded { .. } = outcome {
-                let image = dump_all(&store, key).unwrap();
-                proptest::prop_assert!(tables::decode_header(&image).is_ok());
+                let chunk = store.dump(key, 0, &mut buf).unwrap();
+                proptest::prop_assert!(tables::decode_header(&buf[..chunk.len as usize]).is_ok());
             } else {
-                proptest::prop_assert!(dump_all(&store, key).is_none());
+                proptest::prop_assert!(store.dump(key, 0, &mut buf).is_err());
             }
         }
     }

@@ -2,7 +2,6 @@
 //! exactly where each limit says.
 
 use fsw_core::decision::largest_eigenvalue_symmetric3;
-use fsw_core::store::TableStore;
 use fsw_core::{Decision, DecisionPoint, DecisionWorkspace, Reasons, decide, decide_with_tables};
 use tables::{LimitsTable, SettleBoundaryTable, SurrogateTable};
 use test_support::{
@@ -193,7 +192,7 @@ fn bad_inputs_are_no_go_and_never_extrapolated() {
 
 #[test]
 fn missing_tables_are_no_go_with_their_reason() {
-    let mut store = Box::new(TableStore::new());
+    let mut store = test_support::store();
     let point = DecisionPoint::Deployment;
     assert_eq!(
         decide(&store, &mut DecisionWorkspace::new(), point, &[0.0]).reasons,

@@ -1,6 +1,6 @@
 //! Uplink faults never change the active table.
 
-use fsw_core::store::{TableKey, TableStore, UplinkError, UplinkState};
+use fsw_core::store::{TableKey, UplinkError, UplinkState};
 use proptest::prelude::*;
 use tables::capacity::MAX_IMAGE_LEN;
 use tables::{TableError, TableKind};
@@ -13,7 +13,7 @@ const SURROGATE_0: TableKey = TableKey {
 
 #[test]
 fn scripted_faults_never_touch_the_active_table() {
-    let mut store = Box::new(TableStore::new());
+    let mut store = test_support::store();
     let good = small_surrogate_image(0, 1, 1.0);
     let replacement = small_surrogate_image(0, 2, 2.0);
     assert_eq!(dump_all(&store, SURROGATE_0), None);
@@ -23,7 +23,7 @@ fn scripted_faults_never_touch_the_active_table() {
         active, good,
         "dump reproduces the uploaded image byte for byte"
     );
-    let unchanged = |store: &TableStore, step: &str| {
+    let unchanged = |store: &test_support::Store, step: &str| {
         assert_eq!(dump_all(store, SURROGATE_0).unwrap(), good, "after {step}");
         assert_eq!(store.active_meta(SURROGATE_0).unwrap().table_version, 1);
     };
@@ -129,9 +129,14 @@ fn scripted_faults_never_touch_the_active_table() {
         kind: TableKind::Limits,
         table_id: 0,
     };
+    // A surrogate announced to a limits slot is larger than any limits
+    // image: refused at once, before a byte is written.
     assert_eq!(
         upload(&mut store, limits_slot, &replacement, 64),
-        Err(UplinkError::HeaderMismatch)
+        Err(UplinkError::ImageTooLarge {
+            len: replacement.len() as u32,
+            capacity: fsw_core::nv::max_image_len(TableKind::Limits) as u32
+        })
     );
     unchanged(&store, "header mismatch");
 
@@ -152,24 +157,24 @@ fn scripted_faults_never_touch_the_active_table() {
     );
     unchanged(&store, "commit then abort");
 
-    // Power cycle in the middle of an upload: a fresh store boots with the
-    // image kept in non-volatile memory, and nothing of the upload.
+    // Power cycle in the middle of an upload: the store boots with the
+    // table kept in non-volatile memory, and nothing of the upload.
     store.begin(SURROGATE_0, replacement.len() as u32).unwrap();
     store.chunk(0, &replacement[..100]).unwrap();
     let nonvolatile = dump_all(&store, SURROGATE_0).unwrap();
-    drop(store);
-    let mut store = Box::new(TableStore::new());
-    store.load_active(&nonvolatile).unwrap();
+    let (mut store, _) = fsw_core::TableStore::open(store.into_storage()).unwrap();
     assert_eq!(store.state(), UplinkState::Idle);
     unchanged(&store, "power cycle");
-    let mut bad_nvm = nonvolatile.clone();
-    bad_nvm[65] ^= 1;
-    let mut empty = Box::new(TableStore::new());
+    // A corrupted image carried in the software is refused by `install`.
+    let mut bad_image = nonvolatile.clone();
+    bad_image[65] ^= 1;
+    let mut empty = test_support::store();
     assert!(matches!(
-        empty.load_active(&bad_nvm),
+        empty.install(&bad_image),
         Err(UplinkError::Rejected(_))
     ));
     assert_eq!(dump_all(&empty, SURROGATE_0), None);
+    assert_eq!(empty.state(), UplinkState::Idle);
 
     // Finally a good replacement does become active.
     upload(&mut store, SURROGATE_0, &replacement, 33).unwrap();
@@ -233,7 +238,7 @@ proptest! {
     /// through a successful activate, and then to exactly the committed image.
     #[test]
     fn random_sequences_change_the_active_table_only_by_activation(steps in proptest::collection::vec(step(), 1..40)) {
-        let mut store = Box::new(TableStore::new());
+        let mut store = test_support::store();
         let images = [small_surrogate_image(0, 1, 1.0), small_surrogate_image(0, 2, -3.0)];
         upload(&mut store, SURROGATE_0, &images[0], 64).unwrap();
         let mut expected_active = images[0].clone();

@@ -7,7 +7,6 @@
 //! test). The cross-crate tests of the workspace live beside this library
 //! (`tests/cross-crate/`).
 
-use fsw_core::TableStore;
 use fsw_core::link::{Command, MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame, handle_frame};
 use fsw_core::store::TableKey;
 use tables::capacity::MAX_IMAGE_LEN;
@@ -414,10 +413,12 @@ pub fn check_golden<T: TablePayload + PartialEq + core::fmt::Debug>(
     assert_eq!(header.meta, meta(table_id));
 }
 
-/// A heap-allocated empty store (the store is too large for a test thread's
-/// stack).
-pub fn store() -> Box<TableStore> {
-    Box::new(TableStore::new())
+/// The store of the tests: over storage in host memory.
+pub type Store = fsw_core::HostStore;
+
+/// An empty store over a new (erased) storage.
+pub fn store() -> Store {
+    fsw_core::host_store()
 }
 
 /// The frame of `message`.
@@ -440,7 +441,7 @@ pub fn unchecked_frame<T: serde::Serialize>(message: &T) -> Vec<u8> {
 }
 
 /// Send `command` to `store` as a frame; the reply frame.
-pub fn exchange(store: &mut TableStore, command: &Command<'_>) -> Vec<u8> {
+pub fn exchange(store: &mut Store, command: &Command<'_>) -> Vec<u8> {
     let mut request = frame(command);
     let mut reply = vec![0u8; MAX_FRAME_LEN];
     let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
@@ -453,7 +454,7 @@ pub fn exchange(store: &mut TableStore, command: &Command<'_>) -> Vec<u8> {
 /// upload: [`fsw_core::link::upload_commands`], `chunk_len` bytes a chunk);
 /// the first reply that is not an acknowledgement, if any.
 pub fn upload(
-    store: &mut TableStore,
+    store: &mut Store,
     key: TableKey,
     image: &[u8],
     chunk_len: usize,
@@ -472,7 +473,7 @@ pub fn upload(
 /// same command sequence ([`fsw_core::link::upload_commands`], `chunk_len`
 /// bytes a chunk); the first refusal, if any.
 pub fn upload_direct(
-    store: &mut TableStore,
+    store: &mut Store,
     key: TableKey,
     image: &[u8],
     chunk_len: usize,
@@ -480,7 +481,7 @@ pub fn upload_direct(
     let mut dump = [0u8; fsw_core::link::MAX_CHUNK_LEN];
     let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
     for command in fsw_core::link::upload_commands(key, image, chunk_len) {
-        match fsw_core::link::handle_command(store, &mut workspace, None, &command, &mut dump) {
+        match fsw_core::link::handle_command(store, &mut workspace, &command, &mut dump) {
             Telemetry::Ack | Telemetry::Committed(_) => {}
             Telemetry::Nak(error) => return Err(error),
             other => panic!("{command:?} answered {other:?}"),
@@ -491,7 +492,7 @@ pub fn upload_direct(
 
 /// The whole active image of slot `key`, dumped in 37-byte pieces; `None`
 /// if the slot has no active table.
-pub fn dump_all(store: &TableStore, key: TableKey) -> Option<Vec<u8>> {
+pub fn dump_all(store: &Store, key: TableKey) -> Option<Vec<u8>> {
     let mut image = Vec::new();
     let mut buf = [0u8; 37];
     loop {
@@ -593,7 +594,7 @@ pub fn flat_settle_boundary(v_max_m_s: f32) -> SettleBoundaryTable {
 }
 
 /// Upload `table` into slot `table_id` of its kind and make it active.
-pub fn install<T: TablePayload>(store: &mut TableStore, table_id: u16, table: &T) {
+pub fn install<T: TablePayload>(store: &mut Store, table_id: u16, table: &T) {
     let key = TableKey {
         kind: T::KIND,
         table_id,
