@@ -24,8 +24,8 @@
 use crate::chebyshev::{derivative_bound, series};
 use crate::conditioned::{ConditionError, DecisionWorkspace};
 use crate::measure::{Marginal, SampleMap};
-use crate::sobol::{MAX_SOBOL_DIMENSIONS, Sobol};
 use crate::nv::Storage;
+use crate::sobol::{MAX_SOBOL_DIMENSIONS, Sobol};
 use crate::store::TableStore;
 use crate::surrogate::SurrogateView;
 use postcard::experimental::max_size::MaxSize;

@@ -22,10 +22,10 @@
 
 #![no_std]
 
-#[cfg(test)]
-extern crate std;
 #[cfg(feature = "alloc")]
 extern crate alloc;
+#[cfg(test)]
+extern crate std;
 
 pub mod chebyshev;
 pub mod conditioned;
@@ -54,7 +54,10 @@ pub type HostStore = TableStore<nv::RamStorage<nv::HostMemory>>;
 #[cfg(feature = "alloc")]
 pub fn host_store() -> HostStore {
     let layout = nv::NvLayout::new(nv::REFERENCE_PAGE_LEN);
-    let storage = nv::RamStorage::new(nv::HostMemory::erased(layout.total_len()), layout.page_len());
+    let storage = nv::RamStorage::new(
+        nv::HostMemory::erased(layout.total_len()),
+        layout.page_len(),
+    );
     match TableStore::open(storage) {
         Ok((store, _)) => store,
         // The layout is this one's own: it always fits.

@@ -11,7 +11,7 @@
 //! each a whole number of pages large enough for a record header and the
 //! largest image of its kind (plus 3 bytes of alignment shift). A record
 //! is a 24-byte header — magic `DTNV`, kind, shift, table id, sequence
-//! number, image length, image CRC-32 and the CRC-32 of the header's first
+//! number, image length, the image's CRC-32 (its trailer) and the CRC-32 of the header's first
 //! 20 bytes — followed, `shift` bytes later, by the image. The shift puts a
 //! surrogate's coefficient array on a 4-byte boundary, so that the flight
 //! core evaluates it where it is stored, as `f32`.
@@ -27,9 +27,10 @@
 //!
 //! **Reading** ([`TableStore::open`](crate::store::TableStore::open), at
 //! boot): per slot, the valid records (magic, header CRC, length within the
-//! bank, image CRC), newest first (serial arithmetic on the sequence
-//! numbers), each validated in full in place; the first that passes
-//! becomes active.
+//! bank, the image's trailer equal to the record's CRC), newest first
+//! (serial arithmetic on the sequence numbers), each validated in full in
+//! place (its CRC computed once, there); the first that passes becomes
+//! active.
 
 use crate::store::{TableKey, UplinkError};
 use postcard::experimental::max_size::MaxSize;
@@ -331,8 +332,7 @@ impl NvLayout {
     /// size (a multiple of 4), starting on a 4-byte boundary.
     pub fn check(&self, storage: &dyn Storage) -> Result<(), StorageError> {
         let available = storage.contents().len();
-        if !storage.contents().as_ptr().addr().is_multiple_of(4)
-            || !self.page_len.is_multiple_of(4)
+        if !storage.contents().as_ptr().addr().is_multiple_of(4) || !self.page_len.is_multiple_of(4)
         {
             return Err(StorageError::Misaligned);
         }
@@ -364,6 +364,9 @@ pub(crate) struct RecordHeader {
     pub shift: u8,
     pub sequence: u32,
     pub image_len: u32,
+    /// The image's own CRC-32 (its trailer): a record names the image it
+    /// was written for; the CRC itself is checked when the image is
+    /// validated, once.
     pub image_crc: u32,
 }
 
@@ -422,8 +425,21 @@ pub(crate) fn newer(a: u32, b: u32) -> bool {
     a != b && a.wrapping_sub(b) < 1 << 31
 }
 
+/// The CRC-32 an image ends with (its trailer), if it is long enough.
+pub(crate) fn image_trailer(image: &[u8]) -> Option<u32> {
+    let at = image.len().checked_sub(TRAILER_LEN)?;
+    let mut word = [0u8; 4];
+    tables::copy_bytes(&mut word, image.get(at..)?);
+    Some(u32::from_le_bytes(word))
+}
+
 /// Offset in the storage of the image of the record `header` in `bank`.
-pub(crate) fn image_offset(layout: &NvLayout, key: TableKey, bank: usize, shift: u8) -> Option<usize> {
+pub(crate) fn image_offset(
+    layout: &NvLayout,
+    key: TableKey,
+    bank: usize,
+    shift: u8,
+) -> Option<usize> {
     Some(layout.bank_offset(key, bank)? + RECORD_HEADER_LEN + usize::from(shift))
 }
 
@@ -453,7 +469,7 @@ pub(crate) fn records(
                 <= bank_len
             && contents
                 .get(image_start..image_end)
-                .is_some_and(|image| tables::crc32(image) == header.image_crc);
+                .is_some_and(|image| image_trailer(image) == Some(header.image_crc));
         if valid {
             *slot = Some((bank, header));
         }

@@ -32,9 +32,9 @@ use crate::surrogate::{EvalError, SurrogateView};
 use postcard::experimental::max_size::MaxSize;
 use serde::{Deserialize, Serialize};
 use tables::{
-    DecisionPoint, HEADER_LEN, InputSpec, LimitsTable, OutputSpec,
-    SURROGATE_HEAD_MAX_LEN, SettleBoundaryTable, SurfaceModel, TRAILER_LEN, TableError,
-    TableHeader, TableKind, TableMeta, TablePayload, slots,
+    DecisionPoint, HEADER_LEN, InputSpec, LimitsTable, OutputSpec, SURROGATE_HEAD_MAX_LEN,
+    SettleBoundaryTable, SurfaceModel, TRAILER_LEN, TableError, TableHeader, TableKind, TableMeta,
+    TablePayload, slots,
 };
 
 /// Largest data field of an upload chunk, in bytes.
@@ -80,7 +80,9 @@ pub enum UplinkError {
     #[error("no upload is being received")]
     NoUploadInProgress,
     /// The announced image is larger than the largest image of its kind.
-    #[error("the image of {len} bytes is larger than the {capacity} bytes a table of its kind may have")]
+    #[error(
+        "the image of {len} bytes is larger than the {capacity} bytes a table of its kind may have"
+    )]
     ImageTooLarge {
         /// Announced length.
         len: u32,
@@ -265,9 +267,8 @@ struct Upload {
 const HEAD_LEN: usize = SURROGATE_HEAD_MAX_LEN;
 
 /// Number of slots of every kind together.
-const SLOT_COUNT: usize = slots(TableKind::Surrogate)
-    + slots(TableKind::Limits)
-    + slots(TableKind::SettleBoundary);
+const SLOT_COUNT: usize =
+    slots(TableKind::Surrogate) + slots(TableKind::Limits) + slots(TableKind::SettleBoundary);
 
 /// Index of slot `key` in layout order.
 fn slot_index(key: TableKey) -> Option<usize> {
@@ -372,9 +373,11 @@ fn validate_image(key: TableKey, image: &[u8]) -> Result<TableHeader, UplinkErro
             }
             header
         }
-        TableKind::Limits => tables::decode::<LimitsTable>(image)
-            .map_err(UplinkError::Rejected)?
-            .0,
+        TableKind::Limits => {
+            tables::decode::<LimitsTable>(image)
+                .map_err(UplinkError::Rejected)?
+                .0
+        }
         TableKind::SettleBoundary => {
             tables::decode::<SettleBoundaryTable>(image)
                 .map_err(UplinkError::Rejected)?
@@ -616,7 +619,9 @@ impl<S: Storage> TableStore<S> {
     /// Program `data` at `offset` and read it back.
     fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
         self.storage.program(offset, data)?;
-        let end = offset.checked_add(data.len()).ok_or(StorageError::OutOfRange)?;
+        let end = offset
+            .checked_add(data.len())
+            .ok_or(StorageError::OutOfRange)?;
         if self.storage.contents().get(offset..end) != Some(data) {
             return Err(StorageError::Verify);
         }
@@ -661,7 +666,10 @@ impl<S: Storage> TableStore<S> {
         if end > total as usize {
             return Err(UplinkError::ChunkBeyondEnd { total });
         }
-        if self.store_chunk(key, start, data, end == total as usize).is_err() {
+        if self
+            .store_chunk(key, start, data, end == total as usize)
+            .is_err()
+        {
             self.state = UplinkState::Idle;
             return Err(UplinkError::StorageFailed);
         }
@@ -704,7 +712,8 @@ impl<S: Storage> TableStore<S> {
                 _ => 0,
             };
             let shift = u8::try_from(shift.min(MAX_SHIFT)).unwrap_or(0);
-            let at = image_offset(&self.layout, key, bank, shift).ok_or(StorageError::OutOfRange)?;
+            let at =
+                image_offset(&self.layout, key, bank, shift).ok_or(StorageError::OutOfRange)?;
             let head = self.upload.head;
             let held = self.upload.held;
             self.program(at, head.get(..held).unwrap_or(&[]))?;
@@ -714,7 +723,8 @@ impl<S: Storage> TableStore<S> {
             return Ok(());
         }
         let shift = self.upload.shift.unwrap_or(0);
-        let image_start = image_offset(&self.layout, key, bank, shift).ok_or(StorageError::OutOfRange)?;
+        let image_start =
+            image_offset(&self.layout, key, bank, shift).ok_or(StorageError::OutOfRange)?;
         let written = start + (data.len() - rest.len());
         self.program(image_start + written, rest)
     }
@@ -771,7 +781,7 @@ impl<S: Storage> TableStore<S> {
             shift,
             sequence: self.upload.sequence,
             image_len,
-            image_crc: tables::crc32(image),
+            image_crc: crate::nv::image_trailer(image).ok_or(UplinkError::NotPersisted)?,
         };
         let offset = self
             .layout

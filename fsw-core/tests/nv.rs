@@ -114,7 +114,10 @@ fn a_reset_restores_every_active_table_exactly() {
         );
     }
     assert_eq!(
-        rebooted.active_limits(DecisionPoint::Deployment).unwrap().table,
+        rebooted
+            .active_limits(DecisionPoint::Deployment)
+            .unwrap()
+            .table,
         test_support::decision_limits()
     );
 }
@@ -141,7 +144,10 @@ fn a_power_loss_at_any_write_leaves_the_old_table_or_the_new_never_a_mix() {
         let mut store = open(stored.clone(), None);
         upload(&mut store, new).unwrap();
         let writes = store.storage().writes();
-        assert_eq!(after_reset(store.into_storage().into_inner()).as_ref(), Some(new));
+        assert_eq!(
+            after_reset(store.into_storage().into_inner()).as_ref(),
+            Some(new)
+        );
         assert!(
             writes > 100,
             "{writes} writes: erases of the bank, then the image and header"
@@ -215,6 +221,8 @@ fn a_damaged_record_falls_back_to_the_other_bank() {
     // One flipped bit in the middle of v2's image.
     let newest = find(&bytes, &v2) + v2.len() / 2;
     bytes.as_mut()[newest] ^= 0x04;
+    // Its record is intact: it is tried first, fails validation (its CRC)
+    // and is skipped.
     let (store, report) = TableStore::open(RamStorage::new(bytes.clone(), PAGE)).unwrap();
     assert_eq!(
         report[0],
@@ -222,7 +230,7 @@ fn a_damaged_record_falls_back_to_the_other_bank() {
             SURROGATE_0,
             Restored::Loaded {
                 sequence: 1,
-                skipped: 0
+                skipped: 1
             }
         )
     );
@@ -233,7 +241,19 @@ fn a_damaged_record_falls_back_to_the_other_bank() {
     let oldest = find(&bytes, &v1) + v1.len() / 2;
     bytes.as_mut()[oldest] ^= 0x04;
     let (store, report) = TableStore::open(RamStorage::new(bytes, PAGE)).unwrap();
-    assert_eq!(report[0], (SURROGATE_0, Restored::Empty));
+    assert!(
+        matches!(
+            report[0],
+            (
+                SURROGATE_0,
+                Restored::Rejected {
+                    error: UplinkError::Rejected(tables::TableError::CrcMismatch { .. })
+                }
+            )
+        ),
+        "{:?}",
+        report[0]
+    );
     assert_eq!(
         store.dump(SURROGATE_0, 0, &mut buf),
         Err(UplinkError::NoActiveTable)
@@ -336,7 +356,11 @@ fn an_activation_over_the_link_is_acknowledged_once_stored() {
         answers.push(send(&mut store, &mut workspace, &command));
     }
     assert_eq!(answers.last().unwrap(), "Nak(NotPersisted)");
-    assert!(answers[..answers.len() - 1].iter().all(|a| a == "Ack" || a.starts_with("Committed")));
+    assert!(
+        answers[..answers.len() - 1]
+            .iter()
+            .all(|a| a == "Ack" || a.starts_with("Committed"))
+    );
     assert_eq!(dump_all_of(&store, SURROGATE_0), Some(v1.clone()));
     assert_eq!(after_reset(store.into_storage().into_inner()), Some(v1));
 }

@@ -16,8 +16,9 @@ use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
+use fsw_core::HostStore;
 use fsw_core::link::{Command, MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame};
-use fsw_core::store::{DumpChunk, TableKey, TableStore, UplinkState};
+use fsw_core::store::{DumpChunk, TableKey, UplinkState};
 use fsw_core::{Decision, DecisionWorkspace, UplinkError as FlightUplinkError};
 use tables::{TableHeader, TableMeta};
 
@@ -232,7 +233,7 @@ pub struct LinkFaults {
 /// with injected faults in both directions (seeded).
 pub struct MemoryLink {
     /// The flight core's store.
-    pub store: Box<TableStore>,
+    pub store: HostStore,
     /// Its decision workspace.
     workspace: Box<DecisionWorkspace>,
     faults: LinkFaults,
@@ -242,7 +243,7 @@ pub struct MemoryLink {
 
 impl MemoryLink {
     /// A link to `store` with `faults`, seeded.
-    pub fn new(store: Box<TableStore>, faults: LinkFaults, seed: u64) -> Self {
+    pub fn new(store: HostStore, faults: LinkFaults, seed: u64) -> Self {
         MemoryLink {
             store,
             workspace: Box::new(DecisionWorkspace::new()),
@@ -764,10 +765,7 @@ impl<'l, L: FrameLink> Session<'l, L> {
 /// received frame goes to `fsw_core::link::handle_frame` and its reply is
 /// written back (the native stand-in of the firmware's UART loop, for tests
 /// and the SIL).
-pub fn serve_stream<S: Read + Write>(
-    stream: &mut S,
-    store: &mut TableStore,
-) -> std::io::Result<()> {
+pub fn serve_stream<S: Read + Write>(stream: &mut S, store: &mut HostStore) -> std::io::Result<()> {
     let mut pending: Vec<u8> = Vec::new();
     let mut buf = [0u8; 512];
     let mut workspace = Box::new(DecisionWorkspace::new());

@@ -178,7 +178,7 @@ fn tables_are_reproducible_traceable_and_reach_the_flight_core() {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let address = listener.local_addr().unwrap().to_string();
     let server = std::thread::spawn(move || {
-        let mut store = Box::new(fsw_core::TableStore::new());
+        let mut store = fsw_core::host_store();
         for _ in 0..2 {
             let (mut socket, _) = listener.accept().unwrap();
             ground_harness::uplink::serve_stream(&mut socket, &mut store).unwrap();

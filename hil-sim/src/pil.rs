@@ -16,7 +16,7 @@
 
 use std::time::Instant;
 
-use fsw_core::store::TableStore;
+use fsw_core::HostStore;
 use fsw_core::{Decision, DecisionPoint, DecisionWorkspace, Reasons, decide};
 use ground_harness::uplink::{FrameLink, Session, UplinkError, UplinkSettings, key_of};
 use serde::Serialize;
@@ -208,7 +208,7 @@ pub fn run<L: FrameLink>(
     link: &mut L,
     settings: UplinkSettings,
     tables: &TableSet,
-    native: &TableStore,
+    native: &HostStore,
     records: &[SampleRecord],
     samples: usize,
     log: &mut dyn FnMut(&str),

@@ -15,8 +15,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use fsw_core::store::TableStore;
-use fsw_core::surrogate::SurrogateView;
+use fsw_core::HostStore;
+
 use fsw_core::{Decision, DecisionPoint, DecisionWorkspace, Reasons, decide};
 use ground_harness::analyses::design::validate::{Validation, ValidationConfig};
 use ground_harness::analyses::design::{DecisionVector, DesignProblem};
@@ -125,8 +125,8 @@ impl TableSet {
 
     /// A store with every table uploaded through the link frames (an
     /// in-memory flight core behind `fsw_core::link::handle_frame`).
-    pub fn upload(&self, faults: LinkFaults, seed: u64) -> Result<Box<TableStore>, SilError> {
-        let mut link = MemoryLink::new(Box::new(TableStore::new()), faults, seed);
+    pub fn upload(&self, faults: LinkFaults, seed: u64) -> Result<HostStore, SilError> {
+        let mut link = MemoryLink::new(fsw_core::host_store(), faults, seed);
         let mut log = |_: &str| {};
         let mut session = Session::new(&mut link, UplinkSettings::default(), &mut log);
         for (_, image) in &self.images {
@@ -223,7 +223,7 @@ pub struct SilConfig {
 
 /// Everything a campaign needs: the flight core's store, the truth model.
 pub struct Campaign<'a> {
-    store: &'a TableStore,
+    store: &'a HostStore,
     problem: &'a DesignProblem,
     decision: DecisionVector,
     flight: FlightModel<'a>,
@@ -233,9 +233,9 @@ pub struct Campaign<'a> {
 }
 
 /// The f32 value of the surrogate of `point` in `store` at `x`.
-fn surrogate_value(store: &TableStore, point: DecisionPoint, x: &[f32]) -> Option<[f32; 5]> {
-    let table = &store.active_surrogate(point)?.table;
-    let view = SurrogateView::of_table(table).ok()?;
+fn surrogate_value(store: &HostStore, point: DecisionPoint, x: &[f32]) -> Option<[f32; 5]> {
+    let surrogate = store.active_surrogate(point)?;
+    let view = surrogate.view().ok()?;
     let mut out = [0.0f32; 8];
     view.evaluate(x, &mut out[..view.n_outputs()]).ok()?;
     Some([out[0], out[1], out[2], out[3], out[4]])
@@ -245,7 +245,7 @@ impl<'a> Campaign<'a> {
     /// A campaign of `decision` on `problem` (the design the tables were
     /// built from) with the flight core's `store`.
     pub fn new(
-        store: &'a TableStore,
+        store: &'a HostStore,
         problem: &'a DesignProblem,
         scenario: &ground_harness::scenario::Scenario,
         decision: DecisionVector,
@@ -543,7 +543,7 @@ const OUTPUT_NAMES: [&str; 5] = [
 ];
 
 /// Aggregate `records` (bounds: the surrogates' per point).
-pub fn summarise(records: &[SampleRecord], store: &TableStore) -> SilSummary {
+pub fn summarise(records: &[SampleRecord], store: &HostStore) -> SilSummary {
     let mut confusion: BTreeMap<String, Confusion> = BTreeMap::new();
     let mut reasons: BTreeMap<String, BTreeMap<String, u64>> = BTreeMap::new();
     let mut without_braking_decision = 0;
@@ -585,11 +585,7 @@ pub fn summarise(records: &[SampleRecord], store: &TableStore) -> SilSummary {
         let bounds: Vec<f64> = store
             .active_surrogate(point)
             .map_or(vec![f64::INFINITY; 5], |s| {
-                s.table
-                    .outputs
-                    .iter()
-                    .map(|o| f64::from(o.error_bound))
-                    .collect()
+                s.outputs.iter().map(|o| f64::from(o.error_bound)).collect()
             });
         let samples: Vec<[f64; 5]> = records
             .iter()
@@ -681,30 +677,28 @@ pub struct FaultResult {
 /// upload, a state outside the box, NaN in the navigation.
 pub fn fault_cases(
     tables: &TableSet,
-    store: &TableStore,
+    store: &HostStore,
     navigated: &[(Vec<f32>, Option<Vec<f32>>)],
 ) -> Result<Vec<FaultResult>, SilError> {
     let mut results = Vec::new();
-    let mut run = |case: &str,
-                   reason: Reasons,
-                   store: &TableStore,
-                   inputs: Vec<(DecisionPoint, Vec<f32>)>| {
-        let mut result = FaultResult {
-            case: case.to_string(),
-            decisions: 0,
-            go: 0,
-            expected_reason: 0,
-            reason: reason_names(reason.0).join(", "),
+    let mut run =
+        |case: &str, reason: Reasons, store: &HostStore, inputs: Vec<(DecisionPoint, Vec<f32>)>| {
+            let mut result = FaultResult {
+                case: case.to_string(),
+                decisions: 0,
+                go: 0,
+                expected_reason: 0,
+                reason: reason_names(reason.0).join(", "),
+            };
+            let mut workspace = Box::new(DecisionWorkspace::new());
+            for (point, x) in inputs {
+                let d = decide(store, &mut workspace, point, &x);
+                result.decisions += 1;
+                result.go += u64::from(d.go);
+                result.expected_reason += u64::from(d.reasons.contains(reason));
+            }
+            results.push(result);
         };
-        let mut workspace = Box::new(DecisionWorkspace::new());
-        for (point, x) in inputs {
-            let d = decide(store, &mut workspace, point, &x);
-            result.decisions += 1;
-            result.go += u64::from(d.go);
-            result.expected_reason += u64::from(d.reasons.contains(reason));
-        }
-        results.push(result);
-    };
     let all_inputs = |point: DecisionPoint| -> Vec<(DecisionPoint, Vec<f32>)> {
         navigated
             .iter()
@@ -776,7 +770,7 @@ pub fn fault_cases(
     for point in [DecisionPoint::Deployment, DecisionPoint::Braking] {
         let hi = store
             .active_surrogate(point)
-            .and_then(|s| s.table.inputs.first().map(|i| i.hi))
+            .and_then(|s| s.inputs.first().map(|i| i.hi))
             .unwrap_or(f32::MAX);
         let inputs: Vec<(DecisionPoint, Vec<f32>)> = all_inputs(point)
             .into_iter()

@@ -82,6 +82,6 @@ fn the_firmware_s_benchmark_tables_are_up_to_date() {
         );
         // Every image loads into a store.
         let mut store = test_support::store();
-        store.load_active(&image).unwrap();
+        store.install(&image).unwrap();
     }
 }

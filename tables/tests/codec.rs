@@ -656,11 +656,17 @@ fn the_coefficient_offset_needs_only_the_head_and_a_surrogate() {
     let image = encode_vec(&golden_surrogate(), 0);
     let offset = tables::surrogate_coefficient_offset(&image).unwrap();
     let head = tables::SURROGATE_HEAD_MAX_LEN.min(offset - 1);
-    assert_eq!(tables::surrogate_coefficient_offset(&image[..head]), Some(offset));
+    assert_eq!(
+        tables::surrogate_coefficient_offset(&image[..head]),
+        Some(offset)
+    );
     let coefficients = &golden_surrogate().coefficients;
     assert_eq!(image[offset..offset + 4], coefficients[0].to_le_bytes());
     // Too few bytes, or another kind: no answer.
-    assert_eq!(tables::surrogate_coefficient_offset(&image[..HEADER_LEN + 3]), None);
+    assert_eq!(
+        tables::surrogate_coefficient_offset(&image[..HEADER_LEN + 3]),
+        None
+    );
     let limits = encode_vec(&golden_limits(), 0);
     assert_eq!(tables::surrogate_coefficient_offset(&limits), None);
 }

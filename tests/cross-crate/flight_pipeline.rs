@@ -1,8 +1,8 @@
 //! Ground to flight: an NCI surrogate built on the ground becomes a flight
 //! table, crosses the uplink as frames, and the flight core's decision on
 //! board agrees with the ground's own f64 statistics of the same surrogate.
+use fsw_core::DecisionPoint;
 use fsw_core::link::{Command, Telemetry, decode_frame};
-use fsw_core::{DecisionPoint, TableStore};
 use ground_harness::nci::sparse_grid_fit;
 use tables::{InputRole, LimitsTable, Measure};
 use test_support::{exchange, golden_limits, input, install, output, settle_boundary};
@@ -54,7 +54,7 @@ fn a_ground_surrogate_drives_the_flight_decision() {
         sample_count: 512,
         ..golden_limits()
     };
-    let mut store = Box::new(TableStore::new());
+    let mut store = fsw_core::host_store();
     install(&mut store, 0, &flight);
     install(&mut store, 0, &limits);
     install(&mut store, 1, &settle_boundary(&[0.06], 0.0));

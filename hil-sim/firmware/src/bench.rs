@@ -12,8 +12,8 @@ use cortex_m::peripheral::{SYST, syst::SystClkSource};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use fsw_core::DecisionWorkspace;
+use fsw_core::nv::{NvLayout, REFERENCE_PAGE_LEN, RamStorage};
 use fsw_core::store::TableStore;
-use fsw_core::surrogate::SurrogateView;
 use tables::DecisionPoint;
 
 static SURROGATE_DEPLOYMENT: &[u8] = include_bytes!("../tables/surrogate_deployment.bin");
@@ -22,9 +22,17 @@ static LIMITS_DEPLOYMENT: &[u8] = include_bytes!("../tables/limits_deployment.bi
 static LIMITS_BRAKING: &[u8] = include_bytes!("../tables/limits_braking.bin");
 static SETTLE_BOUNDARY: &[u8] = include_bytes!("../tables/settle_boundary.bin");
 
-/// The flight core's store, and a second one the load is measured on.
-static mut STORE: TableStore = TableStore::new();
-static mut LOAD_STORE: TableStore = TableStore::new();
+/// Bytes of a table storage.
+const NV_LEN: usize = NvLayout::new(REFERENCE_PAGE_LEN).total_len();
+
+/// A table storage on a 4-byte boundary (RAM standing in for flash).
+#[repr(C, align(4))]
+struct Nv([u8; NV_LEN]);
+
+/// The flight core's table storage, and a second one the upload and the
+/// boot are measured on.
+static mut NV: Nv = Nv([0; NV_LEN]);
+static mut LOAD_NV: Nv = Nv([0; NV_LEN]);
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
 
@@ -87,14 +95,18 @@ fn main() -> ! {
     hprintln!("calibration: {} instructions per tick", per_tick);
     let instructions = |t: u32| (t as f32 * per_tick) as u32;
 
-    // SAFETY: the stores are taken once, here; no interrupts, one thread.
+    // SAFETY: taken once, here; no interrupts, one thread.
     #[allow(static_mut_refs)]
-    let (store, load_store, workspace): (
-        &mut TableStore,
-        &mut TableStore,
-        &mut DecisionWorkspace,
-    ) = unsafe { (&mut STORE, &mut LOAD_STORE, &mut WORKSPACE) };
+    let (nv, load_nv, workspace): (&mut [u8], &mut [u8], &mut DecisionWorkspace) =
+        unsafe { (&mut NV.0, &mut LOAD_NV.0, &mut WORKSPACE) };
     let mut failures = 0u32;
+    let Ok((mut store, _)) = TableStore::open(RamStorage::new(nv, REFERENCE_PAGE_LEN)) else {
+        hprintln!("the table storage does not open");
+        debug::exit(debug::EXIT_FAILURE);
+        loop {
+            cortex_m::asm::bkpt();
+        }
+    };
     for image in [
         SURROGATE_DEPLOYMENT,
         SURROGATE_BRAKING,
@@ -102,24 +114,60 @@ fn main() -> ! {
         LIMITS_BRAKING,
         SETTLE_BOUNDARY,
     ] {
-        if store.load_active(image).is_err() {
+        if store.install(image).is_err() {
             failures += 1;
         }
     }
-    let load = measure(|| {
+    // An upload in one call (written into the staging bank, validated in
+    // place, activated), then a boot that finds it (every record checked,
+    // the image validated in full).
+    let mut load_storage = Some(RamStorage::new(load_nv, REFERENCE_PAGE_LEN));
+    let mut load_store = None;
+    let open = measure(|| {
+        load_store = load_storage
+            .take()
+            .and_then(|storage| TableStore::open(core::hint::black_box(storage)).ok())
+    });
+    let Some((mut load_store, _)) = load_store else {
+        hprintln!("the second table storage does not open");
+        debug::exit(debug::EXIT_FAILURE);
+        loop {
+            cortex_m::asm::bkpt();
+        }
+    };
+    let install = measure(|| {
         if load_store
-            .load_active(core::hint::black_box(SURROGATE_DEPLOYMENT))
+            .install(core::hint::black_box(SURROGATE_DEPLOYMENT))
             .is_err()
         {
             failures += 1;
         }
     });
-    hprintln!("| load_active, 715-term image | {} |", instructions(load));
-
-    if let Some(Ok(view)) = store
-        .active_surrogate(DecisionPoint::Deployment)
-        .map(|installed| SurrogateView::of_table(&installed.table))
+    hprintln!(
+        "| open an empty table storage at boot | {} |",
+        instructions(open)
+    );
+    hprintln!(
+        "| install (upload into the staging bank, validate in place, activate), 715-term image | {} |",
+        instructions(install)
+    );
+    let storage = load_store.into_storage();
+    let mut reopened = None;
+    let boot = measure(|| reopened = TableStore::open(core::hint::black_box(storage)).ok());
+    if reopened
+        .as_ref()
+        .and_then(|(store, _)| store.active_surrogate(DecisionPoint::Deployment))
+        .is_none()
     {
+        failures += 1;
+    }
+    hprintln!(
+        "| load at boot: restore and validate the stored 715-term image | {} |",
+        instructions(boot)
+    );
+
+    let active = store.active_surrogate(DecisionPoint::Deployment);
+    if let Some(Ok(view)) = active.as_ref().map(|surrogate| surrogate.view()) {
         let d = view.n_inputs();
         let mut x = [0.0f32; 12];
         for (value, spec) in x.iter_mut().zip(view.inputs()) {
@@ -182,7 +230,7 @@ fn main() -> ! {
             let mut go = false;
             let t = measure(|| {
                 go = core::hint::black_box(fsw_core::decide(
-                    core::hint::black_box(&*store),
+                    core::hint::black_box(&store),
                     workspace,
                     point,
                     core::hint::black_box(&navigated),

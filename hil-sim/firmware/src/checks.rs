@@ -7,8 +7,7 @@ use core::fmt::Write;
 use fsw_core::DecisionWorkspace;
 use fsw_core::decision::Decision;
 use fsw_core::nv::{NvLayout, RamStorage, Storage};
-use fsw_core::store::{TableKey, TableStore};
-use fsw_core::surrogate::SurrogateView;
+use fsw_core::store::TableStore;
 use tables::DecisionPoint;
 
 /// The golden images of the ICD (`tables/data/golden/`).
@@ -62,21 +61,24 @@ fn print_decision(out: &mut dyn Write, decision: &Decision) {
     }
 }
 
-/// Runs every check on `store` (empty on entry), writing one line per
-/// result to `out`; returns the number of failed checks.
-pub fn run(
-    out: &mut dyn Write,
-    store: &mut TableStore,
-    workspace: &mut DecisionWorkspace,
-    nv: &mut [u8],
-) -> u32 {
+/// Runs every check with the table storage `nv` (all zero bytes on entry,
+/// on a 4-byte boundary, [`NV_LEN`] long), writing one line per result to
+/// `out`; returns the number of failed checks.
+pub fn run(out: &mut dyn Write, workspace: &mut DecisionWorkspace, nv: &mut [u8]) -> u32 {
     let mut failures = 0u32;
+    let mut store = match TableStore::open(RamStorage::new(nv, NV_PAGE_LEN)) {
+        Ok((store, _)) => store,
+        Err(error) => {
+            let _ = writeln!(out, "nv open FAILED: {error}");
+            return 1;
+        }
+    };
     for (name, image) in [
         ("surrogate", SURROGATE),
         ("limits", LIMITS),
         ("settle_boundary", SETTLE_BOUNDARY),
     ] {
-        match store.load_active(image) {
+        match store.install(image) {
             Ok(header) => {
                 let _ = writeln!(
                     out,
@@ -100,15 +102,11 @@ pub fn run(
     if let Some(byte) = corrupted.get_mut(len / 2) {
         *byte ^= 0x20;
     }
-    let refused = store
-        .load_active(corrupted.get(..len).unwrap_or(&[]))
-        .is_err();
+    let refused = store.install(corrupted.get(..len).unwrap_or(&[])).is_err();
     let _ = writeln!(out, "corrupted image refused {refused}");
     failures += u32::from(!refused);
-    match store
-        .active_surrogate(DecisionPoint::Deployment)
-        .map(|installed| SurrogateView::of_table(&installed.table))
-    {
+    let active = store.active_surrogate(DecisionPoint::Deployment);
+    match active.as_ref().map(|surrogate| surrogate.view()) {
         Some(Ok(view)) => {
             let d = view.n_inputs();
             let m = view.n_outputs();
@@ -139,7 +137,7 @@ pub fn run(
         }
     }
     for navigated in [[0.1f32, -0.2], [0.5, 0.5], [f32::NAN, 0.0]] {
-        let decision = fsw_core::decide(store, workspace, DecisionPoint::Deployment, &navigated);
+        let decision = fsw_core::decide(&store, workspace, DecisionPoint::Deployment, &navigated);
         let _ = write!(
             out,
             "decide {:08x} {:08x}: ",
@@ -151,15 +149,15 @@ pub fn run(
     // The benchmark tables: the conditioned moments and the
     // truncated-Gaussian samples, at navigated states across the box.
     for image in BENCH_IMAGES {
-        if let Err(error) = store.load_active(image) {
+        if let Err(error) = store.install(image) {
             failures += 1;
             let _ = writeln!(out, "load bench table FAILED: {error}");
         }
     }
     for point in [DecisionPoint::Deployment, DecisionPoint::Braking] {
-        let Some(view) = store
+        let Some(inputs) = store
             .active_surrogate(point)
-            .and_then(|installed| SurrogateView::of_table(&installed.table).ok())
+            .map(|surrogate| surrogate.inputs)
         else {
             failures += 1;
             let _ = writeln!(out, "no bench surrogate");
@@ -167,50 +165,26 @@ pub fn run(
         };
         let mut navigated = [0.0f32; 3];
         for case in 0..4u32 {
-            for (k, (value, spec)) in navigated.iter_mut().zip(view.inputs()).enumerate() {
+            for (k, (value, spec)) in navigated.iter_mut().zip(inputs.iter()).enumerate() {
                 let fraction = (((case * 5 + k as u32 * 2) % 9) as f32) / 8.0;
                 *value = spec.lo + (spec.hi - spec.lo) * fraction;
             }
-            let decision = fsw_core::decide(store, workspace, point, &navigated);
+            let decision = fsw_core::decide(&store, workspace, point, &navigated);
             let _ = write!(out, "bench {point:?} {case}: ");
             print_decision(out, &decision);
             failures += u32::from(decision.statistics.is_none());
         }
     }
-    // The table storage: every active table written, then restored into
-    // an emptied store by a "reset"; the storage's bytes (their CRC) and
-    // the restored tables are the same on the target and the host.
-    let mut storage = RamStorage::new(nv, NV_PAGE_LEN);
-    for image in BENCH_IMAGES {
-        let Ok(header) = tables::decode_header(image) else {
-            continue;
-        };
-        let key = TableKey {
-            kind: header.kind,
-            table_id: header.meta.table_id,
-        };
-        match fsw_core::nv::persist(store, key, &mut storage) {
-            Ok(sequence) => {
-                let _ = writeln!(
-                    out,
-                    "nv persist {:?} {} sequence {sequence}",
-                    key.kind, key.table_id
-                );
-            }
-            Err(error) => {
-                failures += 1;
-                let _ = writeln!(out, "nv persist FAILED: {error}");
-            }
-        }
-    }
+    // The table storage: every table went there on activation; a "reset"
+    // opens it again. The storage's bytes (their CRC) and the restored
+    // tables are the same on the target and the host.
     let _ = writeln!(
         out,
         "nv contents crc {:08x}",
-        tables::crc32(storage.contents())
+        tables::crc32(store.storage().contents())
     );
-    *store = TableStore::new();
-    match fsw_core::nv::restore(store, &storage) {
-        Ok(report) => {
+    let store = match TableStore::open(store.into_storage()) {
+        Ok((store, report)) => {
             for (key, outcome) in report {
                 let _ = writeln!(
                     out,
@@ -218,20 +192,21 @@ pub fn run(
                     key.kind, key.table_id
                 );
             }
+            store
         }
         Err(error) => {
-            failures += 1;
             let _ = writeln!(out, "nv restore FAILED: {error}");
+            return failures + 1;
         }
-    }
+    };
     // The restored tables decide as before: the centre of the box.
     let mut centre = [0.0f32; 3];
-    if let Some(installed) = store.active_surrogate(DecisionPoint::Deployment) {
-        for (value, spec) in centre.iter_mut().zip(installed.table.inputs.iter()) {
+    if let Some(surrogate) = store.active_surrogate(DecisionPoint::Deployment) {
+        for (value, spec) in centre.iter_mut().zip(surrogate.inputs.iter()) {
             *value = 0.5 * (spec.lo + spec.hi);
         }
     }
-    let decision = fsw_core::decide(store, workspace, DecisionPoint::Deployment, &centre);
+    let decision = fsw_core::decide(&store, workspace, DecisionPoint::Deployment, &centre);
     let _ = write!(out, "after restore: ");
     print_decision(out, &decision);
     failures += u32::from(decision.statistics.is_none());

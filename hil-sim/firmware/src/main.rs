@@ -11,14 +11,14 @@ mod checks;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio, hprintln};
 use fsw_core::DecisionWorkspace;
-use fsw_core::store::TableStore;
 
-/// The table store: all zero bytes when empty, so it lives in `.bss`.
-static mut STORE: TableStore = TableStore::new();
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
-/// The table storage of the checks (RAM standing in for flash).
-static mut NV: [u8; checks::NV_LEN] = [0; checks::NV_LEN];
+/// The table storage of the checks (RAM standing in for flash), on a
+/// 4-byte boundary.
+#[repr(C, align(4))]
+struct Nv([u8; checks::NV_LEN]);
+static mut NV: Nv = Nv([0; checks::NV_LEN]);
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
@@ -40,18 +40,15 @@ impl core::fmt::Write for HostOut {
 
 #[entry]
 fn main() -> ! {
-    // SAFETY: the store is taken once, here, before anything else runs;
-    // there are no interrupts and no other threads.
-    #[allow(static_mut_refs)]
-    let store: &mut TableStore = unsafe { &mut STORE };
-    // SAFETY: as for the store.
+    // SAFETY: the workspace is taken once, here, before anything else
+    // runs; there are no interrupts and no other threads.
     #[allow(static_mut_refs)]
     let workspace: &mut DecisionWorkspace = unsafe { &mut WORKSPACE };
-    // SAFETY: as for the store.
+    // SAFETY: as for the workspace.
     #[allow(static_mut_refs)]
-    let nv: &mut [u8] = unsafe { &mut NV };
+    let nv: &mut [u8] = unsafe { &mut NV.0 };
     let failures = match hio::hstdout() {
-        Ok(stream) => checks::run(&mut HostOut(stream), store, workspace, nv),
+        Ok(stream) => checks::run(&mut HostOut(stream), workspace, nv),
         Err(()) => 1,
     };
     debug::exit(if failures == 0 {

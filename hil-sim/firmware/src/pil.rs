@@ -17,13 +17,11 @@ use cortex_m_semihosting::{debug, hprintln};
 use defmt_semihosting as _;
 use fsw_core::DecisionWorkspace;
 use fsw_core::link::{
-    FrameError, MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame, handle_frame_persisted,
+    FrameError, MAX_FRAME_LEN, Telemetry, decode_frame, encode_frame, handle_frame,
 };
 use fsw_core::nv::{NvLayout, RamStorage};
 use fsw_core::store::TableStore;
 
-/// The flight core's table store.
-static mut STORE: TableStore = TableStore::new();
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
 /// Page size of the table storage (a flash sector of the reference class).
@@ -34,8 +32,13 @@ const NV_PAGE_LEN: usize = 2048;
 /// activations are written here before they are acknowledged, and a boot
 /// restores from it.
 #[cfg_attr(feature = "budget", unsafe(link_section = ".nv"))]
-static mut NV: [u8; NvLayout::new(NV_PAGE_LEN).total_len()] =
-    [0; NvLayout::new(NV_PAGE_LEN).total_len()];
+static mut NV: Nv = Nv([0; NV_LEN]);
+/// Bytes of the table storage.
+const NV_LEN: usize = NvLayout::new(NV_PAGE_LEN).total_len();
+/// The table storage's bytes, on a 4-byte boundary (the surrogates'
+/// coefficients are read in place as `f32`).
+#[repr(C, align(4))]
+struct Nv([u8; NV_LEN]);
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
@@ -109,12 +112,11 @@ fn log_reply(frame: &mut [u8]) {
 fn main() -> ! {
     // SAFETY: taken once, here; no interrupts, one thread.
     #[allow(static_mut_refs)]
-    let (store, workspace, nv): (&mut TableStore, &mut DecisionWorkspace, &mut [u8]) =
-        unsafe { (&mut STORE, &mut WORKSPACE, &mut NV) };
-    let mut storage = RamStorage::new(nv, NV_PAGE_LEN);
+    let (workspace, nv): (&mut DecisionWorkspace, &mut [u8]) =
+        unsafe { (&mut WORKSPACE, &mut NV.0) };
     // What a reset finds (nothing at power-on in the emulator).
-    match fsw_core::nv::restore(store, &storage) {
-        Ok(report) => {
+    let mut store = match TableStore::open(RamStorage::new(nv, NV_PAGE_LEN)) {
+        Ok((store, report)) => {
             let active = report
                 .iter()
                 .filter(|(_, outcome)| matches!(outcome, fsw_core::nv::Restored::Loaded { .. }))
@@ -123,9 +125,17 @@ fn main() -> ! {
                 "boot: {=usize} tables restored from the table storage",
                 active
             );
+            store
         }
-        Err(error) => defmt::error!("boot: the table storage: {}", error),
-    }
+        Err(error) => {
+            defmt::error!("boot: the table storage: {}", error);
+            hprintln!("the table storage does not open");
+            debug::exit(debug::EXIT_FAILURE);
+            loop {
+                cortex_m::asm::bkpt();
+            }
+        }
+    };
     let uart = Uart::uart0();
     let mut frame = [0u8; MAX_FRAME_LEN];
     let mut reply = [0u8; MAX_FRAME_LEN];
@@ -154,7 +164,7 @@ fn main() -> ! {
                     if let Some(last) = body.last_mut() {
                         *last = 0;
                     }
-                    handle_frame_persisted(store, workspace, &mut storage, body, &mut reply)
+                    handle_frame(&mut store, workspace, body, &mut reply)
                 }
                 None => encode_frame(&Telemetry::FrameRejected(FrameError::TooLong), &mut reply),
             }

@@ -7,11 +7,12 @@
 mod checks;
 
 fn main() -> std::process::ExitCode {
-    let mut store = Box::new(fsw_core::store::TableStore::new());
     let mut text = String::new();
     let mut workspace = Box::new(fsw_core::DecisionWorkspace::new());
-    let mut nv = vec![0u8; checks::NV_LEN];
-    let failures = checks::run(&mut text, &mut store, &mut workspace, &mut nv);
+    // All zero bytes, as the firmware's `.bss`; on a 4-byte boundary.
+    let mut nv = fsw_core::nv::HostMemory::erased(checks::NV_LEN);
+    nv.as_mut().fill(0);
+    let failures = checks::run(&mut text, &mut workspace, nv.as_mut());
     print!("{text}");
     if failures == 0 {
         std::process::ExitCode::SUCCESS
