@@ -17,7 +17,8 @@ echo "$raw" | grep -v '^|'
 thousands() { echo "$1" | sed ':a;s/\B[0-9]\{3\}\>/,&/;ta'; }
 budget() {
     case "$1" in
-        *evaluate*) echo "≤ 11,440 (2 × one FMA per term per output)" ;;
+        *EvaluationPlan::evaluate*) echo "≤ 11,440 (2 × one multiply-add per term per output)" ;;
+        *evaluate*) echo "—" ;;
         *moments*) echo "—" ;;
         *eigenvalue*) echo "—" ;;
         *deployment*) echo "≤ 1 M" ;;

@@ -56,6 +56,30 @@ fn evaluation(c: &mut Criterion) {
             black_box(out)
         })
     });
+    let mut plan64 = Box::new(fsw_core::EvaluationPlan::<f64>::new());
+    plan64.prepare(&view64).unwrap();
+    group.bench_function(BenchmarkId::new("planned_f64", terms), |b| {
+        let mut out = [0.0f64; 8];
+        b.iter(|| {
+            i = (i + 1) % points.len();
+            plan64
+                .evaluate(&view64, black_box(&points[i]), &mut out)
+                .unwrap();
+            black_box(out)
+        })
+    });
+    let mut plan32 = Box::new(fsw_core::EvaluationPlan::<f32>::new());
+    plan32.prepare(&view32).unwrap();
+    group.bench_function(BenchmarkId::new("planned_f32", terms), |b| {
+        let mut out = [0.0f32; 8];
+        b.iter(|| {
+            i = (i + 1) % points.len();
+            plan32
+                .evaluate(&view32, black_box(&points32[i]), &mut out)
+                .unwrap();
+            black_box(out)
+        })
+    });
     group.bench_function(BenchmarkId::new("naive_f64", terms), |b| {
         b.iter(|| {
             i = (i + 1) % points.len();

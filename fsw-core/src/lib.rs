@@ -64,4 +64,4 @@ pub fn host_store() -> HostStore {
         Err(_) => unreachable!("a storage of the layout's own size holds the layout"),
     }
 }
-pub use surrogate::{EvalError, SurrogateView};
+pub use surrogate::{EvalError, EvaluationPlan, SurrogateView};

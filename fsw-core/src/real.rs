@@ -15,6 +15,10 @@ pub trait Real: Float + FloatConst + Default + core::fmt::Debug + 'static {
     fn erfc(self) -> Self;
     /// Unit roundoff of the type.
     fn unit_roundoff() -> Self;
+    /// Zero, as a constant (for `const` buffers).
+    const ZERO: Self;
+    /// One, as a constant.
+    const ONE: Self;
 }
 
 impl Real for f32 {
@@ -33,6 +37,8 @@ impl Real for f32 {
     fn unit_roundoff() -> Self {
         f32::EPSILON / 2.0
     }
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
 }
 
 impl Real for f64 {
@@ -51,4 +57,6 @@ impl Real for f64 {
     fn unit_roundoff() -> Self {
         f64::EPSILON / 2.0
     }
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
 }

@@ -8,7 +8,7 @@
 
 use crate::chebyshev::fill_basis;
 use crate::real::Real;
-use tables::capacity::{MAX_DEGREE, MAX_INPUTS};
+use tables::capacity::{MAX_DEGREE, MAX_INPUTS, MAX_TERMS};
 use tables::{InputSpec, SurrogateTable};
 
 /// Why a surrogate could not be evaluated. Each variant prints as a
@@ -75,6 +75,15 @@ pub enum EvalError {
         /// Input number.
         input: u8,
     },
+    /// An [`EvaluationPlan`] used with another surrogate than it was
+    /// prepared for, or never prepared.
+    #[error("the evaluation plan was prepared for another surrogate")]
+    PlanMismatch,
+    /// The surrogate's terms are not closed downwards (a term whose last
+    /// non-zero degree set to zero is not an earlier term): it has no
+    /// plan; use [`SurrogateView::evaluate`].
+    #[error("the surrogate's terms are not closed downwards: no evaluation plan")]
+    NotDownwardClosed,
 }
 
 /// `value` as `u8`, saturating (indices and counts in errors).
@@ -351,6 +360,202 @@ impl<'a, S: Real> SurrogateView<'a, S> {
     }
 }
 
+/// Slots of an [`EvaluationPlan`]'s product buffer: a power of two above
+/// [`MAX_TERMS`], so that a masked index needs no bounds check.
+const PRODUCT_SLOTS: usize = 2048;
+/// The product slot holding 1 (the parent of the constant term).
+const ONE_PRODUCT: usize = PRODUCT_SLOTS - 1;
+/// Slots of the flat basis buffer (input k, degree n at k·(MAX_DEGREE+1)+n).
+const BASIS_SLOTS: usize = 512;
+/// The basis slot holding 1 (the constant term's factor).
+const ONE_BASIS: usize = BASIS_SLOTS - 1;
+/// Stride of one input's row in the flat basis buffer.
+const BASIS_ROW: usize = MAX_DEGREE + 1;
+const _: () = assert!(MAX_TERMS < ONE_PRODUCT && MAX_INPUTS * BASIS_ROW < ONE_BASIS);
+
+/// A surrogate's evaluation plan: per term, its parent (the term with its
+/// last non-zero degree set to zero) and the basis value of that factor,
+/// so that each term's product is one multiplication of its parent's
+/// product, formed once. The parent's product is the in-order product of
+/// every factor but the last, so the planned sum is bit for bit
+/// [`SurrogateView::evaluate`]'s. Prepared once per table (O(terms ·
+/// log terms · d)); holds the products and basis values of an evaluation
+/// (16 KB for `f32`: place it with the caller, e.g. in a `static`).
+#[derive(Debug, Clone)]
+pub struct EvaluationPlan<S> {
+    /// Parent product slot (low 16 bits) and basis slot (high 16 bits).
+    entries: [u32; MAX_TERMS],
+    terms: usize,
+    /// Which surrogate it was prepared for: its multi-index array's
+    /// address and length, and its input count.
+    prepared_for: (usize, usize, usize),
+    products: [S; PRODUCT_SLOTS],
+    basis: [S; BASIS_SLOTS],
+}
+
+impl<S: Real> Default for EvaluationPlan<S> {
+    fn default() -> Self {
+        EvaluationPlan::new()
+    }
+}
+
+/// The canonical order of multi-indices: total degree, then
+/// lexicographically.
+fn canonical_cmp(a: &[u8], b: &[u8]) -> core::cmp::Ordering {
+    let total = |index: &[u8]| index.iter().map(|&n| u32::from(n)).sum::<u32>();
+    (total(a), a).cmp(&(total(b), b))
+}
+
+impl<S: Real> EvaluationPlan<S> {
+    /// An unprepared plan (usable in a `static`).
+    pub const fn new() -> EvaluationPlan<S> {
+        EvaluationPlan {
+            entries: [0; MAX_TERMS],
+            terms: 0,
+            prepared_for: (0, 0, 0),
+            products: [S::ZERO; PRODUCT_SLOTS],
+            basis: [S::ZERO; BASIS_SLOTS],
+        }
+    }
+
+    /// Prepare the plan of `view` (at most [`MAX_TERMS`] terms, closed
+    /// downwards). Parents are found by binary search when the terms are
+    /// in canonical order (every table is), else by a linear one.
+    pub fn prepare(&mut self, view: &SurrogateView<'_, S>) -> Result<(), EvalError> {
+        self.prepared_for = (0, 0, 0);
+        let d = view.n_inputs();
+        let terms = view.n_terms();
+        if terms > MAX_TERMS {
+            return Err(EvalError::InconsistentSurrogate);
+        }
+        let indices = view.multi_indices();
+        let canonical = tables::is_canonical(indices, d);
+        let term = |t: usize| indices.get(t * d..(t + 1) * d).unwrap_or(&[]);
+        let mut parent_index = [0u8; MAX_INPUTS];
+        for (t, entry) in self.entries.iter_mut().enumerate().take(terms) {
+            let index = term(t);
+            let Some(last) = index.iter().rposition(|&n| n != 0) else {
+                *entry = (ONE_PRODUCT as u32) | ((ONE_BASIS as u32) << 16);
+                continue;
+            };
+            let parent_key = parent_index.get_mut(..d).unwrap_or(&mut []);
+            parent_key.copy_from_slice(index);
+            let degree = usize::from(parent_key.get(last).copied().unwrap_or(0));
+            if let Some(n) = parent_key.get_mut(last) {
+                *n = 0;
+            }
+            let parent_key: &[u8] = parent_key;
+            let parent = if canonical {
+                let mut lo = 0usize;
+                let mut hi = t;
+                while lo < hi {
+                    let mid = lo + (hi - lo) / 2;
+                    match canonical_cmp(term(mid), parent_key) {
+                        core::cmp::Ordering::Less => lo = mid + 1,
+                        _ => hi = mid,
+                    }
+                }
+                (lo < t && term(lo) == parent_key).then_some(lo)
+            } else {
+                // A parent must come first: its product is formed before.
+                (0..t).find(|&p| term(p) == parent_key)
+            };
+            let parent = parent.ok_or(EvalError::NotDownwardClosed)?;
+            let slot = last * BASIS_ROW + degree;
+            *entry = (parent as u32) | ((slot as u32) << 16);
+        }
+        self.terms = terms;
+        self.prepared_for = (indices.as_ptr().addr(), indices.len(), d);
+        Ok(())
+    }
+
+    /// [`SurrogateView::evaluate`] through the plan: the same checks, the
+    /// same numbers bit for bit. `view` must be the surrogate the plan was
+    /// prepared for ([`EvalError::PlanMismatch`] otherwise).
+    pub fn evaluate(
+        &mut self,
+        view: &SurrogateView<'_, S>,
+        x: &[S],
+        out: &mut [S],
+    ) -> Result<(), EvalError> {
+        let indices = view.multi_indices();
+        if self.prepared_for != (indices.as_ptr().addr(), indices.len(), view.n_inputs()) {
+            return Err(EvalError::PlanMismatch);
+        }
+        let d = view.n_inputs();
+        if x.len() != d {
+            return Err(EvalError::InputLength {
+                expected: saturating_u8(d),
+                found: saturating_u32(x.len()),
+            });
+        }
+        let m = view.n_outputs();
+        let Some(out) = out.get_mut(..m) else {
+            return Err(EvalError::OutputLength {
+                expected: saturating_u8(m),
+            });
+        };
+        let p = view.max_degree();
+        for (k, &value) in x.iter().enumerate() {
+            let t = view.map_input(k, value)?;
+            let start = k * BASIS_ROW;
+            if let Some(row) = self.basis.get_mut(start..=start + p) {
+                fill_basis(t, row);
+            }
+        }
+        if let Some(one) = self.basis.get_mut(ONE_BASIS) {
+            *one = S::one();
+        }
+        if let Some(one) = self.products.get_mut(ONE_PRODUCT) {
+            *one = S::one();
+        }
+        let entries = self.entries.get(..self.terms).unwrap_or(&[]);
+        let coefficients = view.coefficients();
+        let (products, basis) = (&mut self.products, &self.basis);
+        match m {
+            1 => planned_sum::<S, 1>(entries, coefficients, products, basis, out),
+            2 => planned_sum::<S, 2>(entries, coefficients, products, basis, out),
+            3 => planned_sum::<S, 3>(entries, coefficients, products, basis, out),
+            4 => planned_sum::<S, 4>(entries, coefficients, products, basis, out),
+            5 => planned_sum::<S, 5>(entries, coefficients, products, basis, out),
+            6 => planned_sum::<S, 6>(entries, coefficients, products, basis, out),
+            7 => planned_sum::<S, 7>(entries, coefficients, products, basis, out),
+            8 => planned_sum::<S, 8>(entries, coefficients, products, basis, out),
+            _ => return view.evaluate(x, out),
+        }
+        Ok(())
+    }
+}
+
+/// Σ_terms c_t · product_t for `M` outputs, each product its parent's
+/// times one basis value; accumulators in registers, masked indices (no
+/// bounds checks).
+#[inline(never)]
+fn planned_sum<S: Real, const M: usize>(
+    entries: &[u32],
+    coefficients: &[S],
+    products: &mut [S; PRODUCT_SLOTS],
+    basis: &[S; BASIS_SLOTS],
+    out: &mut [S],
+) {
+    let mut accumulators = [S::ZERO; M];
+    for (term, (&entry, row)) in entries.iter().zip(coefficients.chunks_exact(M)).enumerate() {
+        let parent = (entry as usize) & (PRODUCT_SLOTS - 1);
+        let slot = ((entry >> 16) as usize) & (BASIS_SLOTS - 1);
+        let product = products.get(parent).copied().unwrap_or(S::ZERO)
+            * basis.get(slot).copied().unwrap_or(S::ZERO);
+        if let Some(value) = products.get_mut(term & (PRODUCT_SLOTS - 1)) {
+            *value = product;
+        }
+        for (accumulator, &c) in accumulators.iter_mut().zip(row) {
+            *accumulator = *accumulator + c * product;
+        }
+    }
+    for (o, a) in out.iter_mut().zip(accumulators) {
+        *o = a;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
@@ -437,6 +642,78 @@ mod tests {
             SurrogateView::<f64>::new(&[], 1, 2, &[], &[]).map(|_| ()),
             Err(EvalError::NoInputs)
         );
+    }
+
+    #[test]
+    fn the_planned_sum_is_bit_for_bit_the_evaluator() {
+        let mut rng = test_support::SplitMix64::new(11);
+        let mut plan_f32 = std::boxed::Box::new(EvaluationPlan::<f32>::new());
+        let mut plan_f64 = std::boxed::Box::new(EvaluationPlan::<f64>::new());
+        for m in 1..=MAX_OUTPUTS {
+            for d in [1usize, 3, 6] {
+                let table64 =
+                    test_support::random_surrogate(&mut rng, d, m, 4, &[Measure::Uniform]);
+                let table = test_support::to_f32(&table64);
+                let view = SurrogateView::of_table(&table).unwrap();
+                let view64 = SurrogateView::of_table(&table64).unwrap();
+                plan_f32.prepare(&view).unwrap();
+                plan_f64.prepare(&view64).unwrap();
+                for _ in 0..10 {
+                    let x: std::vec::Vec<f64> = table64
+                        .inputs
+                        .iter()
+                        .map(|i| rng.range(i.lo, i.hi))
+                        .collect();
+                    let x32: std::vec::Vec<f32> = x.iter().map(|&v| v as f32).collect();
+                    let (mut a, mut b) = ([0.0f32; 8], [0.0f32; 8]);
+                    view.evaluate(&x32, &mut a).unwrap();
+                    plan_f32.evaluate(&view, &x32, &mut b).unwrap();
+                    assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "m {m} d {d}");
+                    let (mut a, mut b) = ([0.0f64; 8], [0.0f64; 8]);
+                    view64.evaluate(&x, &mut a).unwrap();
+                    plan_f64.evaluate(&view64, &x, &mut b).unwrap();
+                    assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "m {m} d {d}");
+                }
+                // The same checks as the evaluator.
+                let mut out = [0.0f32; 8];
+                let mut outside = x_at_lower_edges(&table);
+                outside[0] -= 1.0;
+                assert_eq!(
+                    plan_f32.evaluate(&view, &outside, &mut out),
+                    view.evaluate(&outside, &mut out)
+                );
+            }
+        }
+        // Another surrogate than the one prepared, or none.
+        let table = test_support::to_f32(&test_support::random_surrogate(
+            &mut rng,
+            2,
+            1,
+            2,
+            &[Measure::Uniform],
+        ));
+        let view = SurrogateView::of_table(&table).unwrap();
+        let mut out = [0.0f32; 1];
+        let x = x_at_lower_edges(&table);
+        assert_eq!(
+            plan_f32.evaluate(&view, &x, &mut out),
+            Err(EvalError::PlanMismatch)
+        );
+        assert_eq!(
+            EvaluationPlan::<f32>::new().evaluate(&view, &x, &mut out),
+            Err(EvalError::PlanMismatch)
+        );
+        // Terms not closed downwards: (0,0), (1,1) lacks (1,0).
+        let inputs = [spec(0.0, 1.0), spec(0.0, 1.0)];
+        let gappy = SurrogateView::new(&inputs, 1, 1, &[0, 0, 1, 1], &[1.0, 2.0]).unwrap();
+        assert_eq!(
+            std::boxed::Box::new(EvaluationPlan::<f64>::new()).prepare(&gappy),
+            Err(EvalError::NotDownwardClosed)
+        );
+    }
+
+    fn x_at_lower_edges(table: &tables::SurrogateTable<f32>) -> std::vec::Vec<f32> {
+        table.inputs.iter().map(|i| i.lo).collect()
     }
 
     #[test]

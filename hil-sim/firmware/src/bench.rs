@@ -33,6 +33,8 @@ struct Nv([u8; NV_LEN]);
 /// boot are measured on.
 static mut NV: Nv = Nv([0; NV_LEN]);
 static mut LOAD_NV: Nv = Nv([0; NV_LEN]);
+/// The evaluation plan of the benchmark surrogate.
+static mut PLAN: fsw_core::EvaluationPlan<f32> = fsw_core::EvaluationPlan::new();
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
 
@@ -97,8 +99,12 @@ fn main() -> ! {
 
     // SAFETY: taken once, here; no interrupts, one thread.
     #[allow(static_mut_refs)]
-    let (nv, load_nv, workspace): (&mut [u8], &mut [u8], &mut DecisionWorkspace) =
-        unsafe { (&mut NV.0, &mut LOAD_NV.0, &mut WORKSPACE) };
+    let (nv, load_nv, workspace, plan): (
+        &mut [u8],
+        &mut [u8],
+        &mut DecisionWorkspace,
+        &mut fsw_core::EvaluationPlan<f32>,
+    ) = unsafe { (&mut NV.0, &mut LOAD_NV.0, &mut WORKSPACE, &mut PLAN) };
     let mut failures = 0u32;
     let Ok((mut store, _)) = TableStore::open(RamStorage::new(nv, REFERENCE_PAGE_LEN)) else {
         hprintln!("the table storage does not open");
@@ -187,6 +193,32 @@ fn main() -> ! {
             view.n_outputs(),
             view.n_terms(),
             instructions(evaluate)
+        );
+        let prepare = measure(|| {
+            if plan.prepare(core::hint::black_box(&view)).is_err() {
+                failures += 1;
+            }
+        });
+        let mut planned_out = [0.0f32; 8];
+        let planned = measure(|| {
+            let inputs = core::hint::black_box(x.get(..d).unwrap_or(&[]));
+            if plan.evaluate(&view, inputs, &mut planned_out).is_err() {
+                failures += 1;
+            }
+            core::hint::black_box(&planned_out);
+        });
+        if planned_out.map(f32::to_bits) != out.map(f32::to_bits) {
+            failures += 1;
+            hprintln!("the planned evaluation differs from the evaluator");
+        }
+        hprintln!(
+            "| EvaluationPlan::evaluate (the same sum, each product from its parent's), {} terms | {} |",
+            view.n_terms(),
+            instructions(planned)
+        );
+        hprintln!(
+            "| EvaluationPlan::prepare, once per table | {} |",
+            instructions(prepare)
         );
         // The decision's moments: the surrogate conditioned on the three
         // navigated inputs, mean and landing-position covariance.

@@ -4,10 +4,10 @@
 //! so that a textual comparison is a bit-for-bit comparison.
 
 use core::fmt::Write;
-use fsw_core::DecisionWorkspace;
 use fsw_core::decision::Decision;
 use fsw_core::nv::{NvLayout, RamStorage, Storage};
 use fsw_core::store::TableStore;
+use fsw_core::{DecisionWorkspace, EvaluationPlan};
 use tables::DecisionPoint;
 
 /// The golden images of the ICD (`tables/data/golden/`).
@@ -64,7 +64,12 @@ fn print_decision(out: &mut dyn Write, decision: &Decision) {
 /// Runs every check with the table storage `nv` (all zero bytes on entry,
 /// on a 4-byte boundary, [`NV_LEN`] long), writing one line per result to
 /// `out`; returns the number of failed checks.
-pub fn run(out: &mut dyn Write, workspace: &mut DecisionWorkspace, nv: &mut [u8]) -> u32 {
+pub fn run(
+    out: &mut dyn Write,
+    workspace: &mut DecisionWorkspace,
+    plan: &mut EvaluationPlan<f32>,
+    nv: &mut [u8],
+) -> u32 {
     let mut failures = 0u32;
     let mut store = match TableStore::open(RamStorage::new(nv, NV_PAGE_LEN)) {
         Ok((store, _)) => store,
@@ -136,6 +141,13 @@ pub fn run(out: &mut dyn Write, workspace: &mut DecisionWorkspace, nv: &mut [u8]
             let _ = writeln!(out, "no usable active surrogate");
         }
     }
+    // The golden surrogate's terms are not closed downwards ((0, 2)
+    // without (0, 1)): it has no evaluation plan.
+    if let Some(Ok(view)) = active.as_ref().map(|surrogate| surrogate.view()) {
+        let refused = plan.prepare(&view) == Err(fsw_core::EvalError::NotDownwardClosed);
+        let _ = writeln!(out, "golden surrogate has no plan {refused}");
+        failures += u32::from(!refused);
+    }
     for navigated in [[0.1f32, -0.2], [0.5, 0.5], [f32::NAN, 0.0]] {
         let decision = fsw_core::decide(&store, workspace, DecisionPoint::Deployment, &navigated);
         let _ = write!(
@@ -163,6 +175,36 @@ pub fn run(out: &mut dyn Write, workspace: &mut DecisionWorkspace, nv: &mut [u8]
             let _ = writeln!(out, "no bench surrogate");
             continue;
         };
+        // The planned evaluation of the bench surrogate: the evaluator's
+        // bits, at points across the box.
+        if let Some(Ok(view)) = store
+            .active_surrogate(point)
+            .as_ref()
+            .map(|surrogate| surrogate.view())
+        {
+            let prepared = plan.prepare(&view).is_ok();
+            let d = view.n_inputs();
+            for case in 0..3u32 {
+                let mut x = [0.0f32; 12];
+                for (k, (value, spec)) in x.iter_mut().zip(view.inputs()).enumerate().take(d) {
+                    let fraction = (((case * 3 + k as u32 * 5) % 7) as f32) / 6.0;
+                    *value = spec.lo + (spec.hi - spec.lo) * fraction;
+                }
+                let (mut a, mut b) = ([0.0f32; 8], [0.0f32; 8]);
+                let x = x.get(..d).unwrap_or(&[]);
+                let same = prepared
+                    && view.evaluate(x, &mut a).is_ok()
+                    && plan.evaluate(&view, x, &mut b).is_ok()
+                    && a.map(f32::to_bits) == b.map(f32::to_bits);
+                let _ = writeln!(
+                    out,
+                    "bench {point:?} planned {case}: {:08x} {:08x} identical {same}",
+                    b[0].to_bits(),
+                    b[7].to_bits()
+                );
+                failures += u32::from(!same);
+            }
+        }
         let mut navigated = [0.0f32; 3];
         for case in 0..4u32 {
             for (k, (value, spec)) in navigated.iter_mut().zip(inputs.iter()).enumerate() {

@@ -14,6 +14,8 @@ use fsw_core::DecisionWorkspace;
 
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
+/// The evaluation plan of the checks.
+static mut PLAN: fsw_core::EvaluationPlan<f32> = fsw_core::EvaluationPlan::new();
 /// The table storage of the checks (RAM standing in for flash), on a
 /// 4-byte boundary.
 #[repr(C, align(4))]
@@ -47,8 +49,11 @@ fn main() -> ! {
     // SAFETY: as for the workspace.
     #[allow(static_mut_refs)]
     let nv: &mut [u8] = unsafe { &mut NV.0 };
+    // SAFETY: as for the workspace.
+    #[allow(static_mut_refs)]
+    let plan: &mut fsw_core::EvaluationPlan<f32> = unsafe { &mut PLAN };
     let failures = match hio::hstdout() {
-        Ok(stream) => checks::run(&mut HostOut(stream), workspace, nv),
+        Ok(stream) => checks::run(&mut HostOut(stream), workspace, plan, nv),
         Err(()) => 1,
     };
     debug::exit(if failures == 0 {

@@ -12,7 +12,8 @@ fn main() -> std::process::ExitCode {
     // All zero bytes, as the firmware's `.bss`; on a 4-byte boundary.
     let mut nv = fsw_core::nv::HostMemory::erased(checks::NV_LEN);
     nv.as_mut().fill(0);
-    let failures = checks::run(&mut text, &mut workspace, nv.as_mut());
+    let mut plan = Box::new(fsw_core::EvaluationPlan::new());
+    let failures = checks::run(&mut text, &mut workspace, &mut plan, nv.as_mut());
     print!("{text}");
     if failures == 0 {
         std::process::ExitCode::SUCCESS
