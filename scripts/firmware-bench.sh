@@ -35,6 +35,18 @@ echo "$raw" | grep '^|' | while IFS='|' read -r _ what count _; do
     count=$(echo "$count" | tr -d ' ')
     printf '| %s | %s | %s |\n' "$what" "$(thousands "$count")" "$(budget "$what")"
 done
+# The same decisions with fsw-core's `fast-math` (micromath's sqrt, ln,
+# cos; their error added to the margins).
+fast_target="$(pwd)/hil-sim/firmware/target/fast-math"
+(cd hil-sim/firmware && CARGO_TARGET_DIR="$fast_target" cargo build --release --quiet --bin bench --features fast-math)
+fast=$(timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+    -monitor none -serial none -semihosting-config enable=on,target=native \
+    -icount shift=0 -kernel "$fast_target/thumbv7em-none-eabihf/release/bench")
+echo "$fast" | grep '^| decide' | while IFS='|' read -r _ what count _; do
+    what=$(echo "$what" | sed 's/^ *//; s/ *$//')
+    count=$(echo "$count" | tr -d ' ')
+    printf '| %s, with fast-math | %s | %s |\n' "$what" "$(thousands "$count")" "$(budget "$what")"
+done
 sysroot=$(rustc --print sysroot)
 llvm_size=$(find "$sysroot" -name llvm-size -type f | head -n 1)
 if [ -n "$llvm_size" ]; then
@@ -57,7 +69,7 @@ else
 fi
 # Leave the default profile's images in place for the other scripts.
 (cd hil-sim/firmware && cargo build --release --quiet --bin pil)
-if ! echo "$raw" | grep -q "bench done: 0 failures"; then
+if ! echo "$raw" | grep -q "bench done: 0 failures" || ! echo "$fast" | grep -q "bench done: 0 failures"; then
     echo "the bench reported failures" >&2
     exit 1
 fi

@@ -546,6 +546,32 @@ impl DecisionWorkspace {
         }
     }
 
+    /// The largest change of a sample's (touchdown speed, impact angle)
+    /// that the sample maps' error ([`crate::math::sample_map_error`]) can
+    /// cause: Σ_k e_k · Σ_terms |c| n_k², Markov's bound |T_n'| ≤ n² on
+    /// each uncertain input's derivative. Zero without `fast-math`.
+    pub fn sample_map_effect(&self) -> (f32, f32) {
+        let (mut speed, mut angle) = (0.0f32, 0.0f32);
+        for position in 0..self.n_uncertain {
+            let error = self
+                .measure(position)
+                .map_or(0.0, crate::math::sample_map_error);
+            if error == 0.0 {
+                continue;
+            }
+            let (mut speed_slope, mut angle_slope) = (0.0f32, 0.0f32);
+            for (key, entry) in self.keys.iter().zip(&self.plan).take(self.terms) {
+                let n = key_degree(*key, position) as f32;
+                speed_slope += libm::fabsf(entry.speed) * n * n;
+                angle_slope += libm::fabsf(entry.angle) * n * n;
+            }
+            speed += error * speed_slope;
+            angle += error * angle_slope;
+        }
+        // The sums' own rounding (a few ulps), and never below zero.
+        (speed * 1.001, angle * 1.001)
+    }
+
     /// The touchdown speed and impact angle at mapped uncertain inputs
     /// `t_uncertain` (one per uncertain input, in [−1, 1]).
     pub fn speed_and_angle(&mut self, t_uncertain: &[f32]) -> (f32, f32) {

@@ -23,6 +23,7 @@
 
 use crate::chebyshev::{derivative_bound, series};
 use crate::conditioned::{ConditionError, DecisionWorkspace};
+use crate::math;
 use crate::measure::{Marginal, SampleMap};
 use crate::nv::Storage;
 use crate::sobol::{MAX_SOBOL_DIMENSIONS, Sobol};
@@ -383,16 +384,20 @@ fn evaluate_decision(
     let [mean_x, mean_y, mean_z, speed, angle] = moments.mean;
     let mean_position = [mean_x, mean_y, mean_z];
     let position_covariance = moments.position_covariance;
-    let position_error = libm::sqrtf(
+    // Square roots that bound a margin's statistic from above: exact with
+    // libm, widened by the approximation's error with `fast-math`.
+    let position_error = math::sqrt_upper(
         error_bound(px) * error_bound(px)
             + error_bound(py) * error_bound(py)
             + error_bound(pz) * error_bound(pz),
     );
-    let miss = {
+    let miss_squared = {
         let [tx, ty, tz] = limits.target_site_m;
         let [mx, my, mz] = mean_position;
-        libm::sqrtf((mx - tx) * (mx - tx) + (my - ty) * (my - ty) + (mz - tz) * (mz - tz))
+        (mx - tx) * (mx - tx) + (my - ty) * (my - ty) + (mz - tz) * (mz - tz)
     };
+    let miss = math::sqrt(miss_squared);
+    let miss_upper = math::sqrt_upper(miss_squared);
     // A negative variance or a NaN eigenvalue is a numerical failure, never
     // a zero footprint.
     let lambda_max = largest_eigenvalue_symmetric3(position_covariance);
@@ -402,10 +407,10 @@ fn evaluate_decision(
             .and_then(|row| row.get(k))
             .is_some_and(|v| *v >= 0.0)
     });
-    let sigma = if variances_valid && lambda_max >= 0.0 {
-        libm::sqrtf(lambda_max)
+    let (sigma, sigma_upper) = if variances_valid && lambda_max >= 0.0 {
+        (math::sqrt(lambda_max), math::sqrt_upper(lambda_max))
     } else {
-        f32::NAN
+        (f32::NAN, f32::NAN)
     };
     // No quasi-random point for an uncertain input (more uncertain inputs
     // than Sobol' dimensions) cannot be credited as settling.
@@ -421,16 +426,16 @@ fn evaluate_decision(
         samples,
     };
     let margins = Margins {
-        miss_distance_m: limits.max_miss_distance_m - (miss + position_error),
+        miss_distance_m: limits.max_miss_distance_m - (miss_upper + position_error),
         touchdown_speed_m_s: limits.max_mean_touchdown_speed_m_s
             - (speed + error_bound(limits.touchdown_speed_output)),
         impact_angle_deg: limits.max_mean_impact_angle_deg
             - (angle + error_bound(limits.impact_angle_output)),
-        footprint_3sigma_m: limits.max_footprint_3sigma_m - 3.0 * (sigma + position_error),
+        footprint_3sigma_m: limits.max_footprint_3sigma_m - 3.0 * (sigma_upper + position_error),
         settle_probability: settled - limits.min_settle_probability,
     };
     let all_finite = mean_position.iter().all(|v| v.is_finite())
-        && [miss, sigma, speed, angle, settled]
+        && [miss, miss_upper, sigma, sigma_upper, speed, angle, settled]
             .iter()
             .all(|v| v.is_finite())
         && position_covariance.iter().flatten().all(|v| v.is_finite());
@@ -480,8 +485,16 @@ fn settle_fraction(
     let (lo, hi) = (boundary.impact_angle_lo_deg, boundary.impact_angle_hi_deg);
     let half_width = (hi - lo) / 2.0;
     let slope_bound = derivative_bound(&boundary.coefficients_m_s) / half_width;
-    let angle_error = error_bound(limits.impact_angle_output);
+    // With `fast-math`, a sample's mapped inputs are off by up to the map
+    // error: its speed and angle by that times their derivative bounds.
+    let (speed_map_error, angle_map_error) = if math::FAST_MATH {
+        workspace.sample_map_effect()
+    } else {
+        (0.0, 0.0)
+    };
+    let angle_error = error_bound(limits.impact_angle_output) + angle_map_error;
     let margin = error_bound(limits.touchdown_speed_output)
+        + speed_map_error
         + boundary.error_bound_m_s
         + slope_bound * angle_error;
     let mut state = [0u32; MAX_SOBOL_DIMENSIONS];

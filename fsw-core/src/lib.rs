@@ -13,6 +13,8 @@
 //! - [`conditioned`]: a decision's surrogate conditioned on the navigated
 //!   state, its moments (a sum of squares) and samples.
 //! - [`moments`], [`measure`]: closed-form mean/covariance and conditioning.
+//! - [`math`]: the decision's transcendental functions (`libm`, or
+//!   `micromath` with the feature `fast-math`) and the error they add.
 //! - [`sobol`]: the quasi-Monte Carlo sequence.
 //! - [`decision`]: the go/no-go predicates.
 //! - [`store`]: active/staging table slots and the uplink state machine.
@@ -31,6 +33,7 @@ pub mod chebyshev;
 pub mod conditioned;
 pub mod decision;
 pub mod link;
+pub mod math;
 pub mod measure;
 pub mod moments;
 pub mod nv;

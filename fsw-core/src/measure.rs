@@ -326,15 +326,33 @@ impl SampleMap {
         }
     }
 
-    /// t ∈ [−1, 1] for u ∈ [0, 1] (clamped).
+    /// t ∈ [−1, 1] for u ∈ [0, 1] (clamped), with the decision's
+    /// transcendental functions ([`crate::math`]).
     pub fn apply(&self, u: f32) -> f32 {
+        self.apply_with(u, crate::math::cos, crate::math::sqrt, crate::math::ln)
+    }
+
+    /// [`Self::apply`] with libm's functions whatever the features (what
+    /// the `fast-math` map is compared with).
+    pub fn apply_libm(&self, u: f32) -> f32 {
+        self.apply_with(u, libm::cosf, libm::sqrtf, libm::logf)
+    }
+
+    /// [`Self::apply`] with given cos, sqrt and ln.
+    pub(crate) fn apply_with(
+        &self,
+        u: f32,
+        cos: fn(f32) -> f32,
+        sqrt: fn(f32) -> f32,
+        ln: fn(f32) -> f32,
+    ) -> f32 {
         let u = u.clamp(0.0, 1.0);
         match self.measure {
             Measure::Uniform => u + u - 1.0,
-            Measure::Arcsine => -libm::cosf(core::f32::consts::PI * u),
+            Measure::Arcsine => -cos(core::f32::consts::PI * u),
             Measure::TruncatedGaussian { .. } => {
                 let (lower, sign) = if u > 0.5 { (1.0 - u, 1.0) } else { (u, -1.0) };
-                let z = normal_quantile_ppnd7(self.tail + lower * self.inside);
+                let z = normal_quantile_ppnd7(self.tail + lower * self.inside, sqrt, ln);
                 (sign * (libm::fabsf(z) * self.inverse_k)).clamp(-1.0, 1.0)
             }
         }
@@ -343,7 +361,7 @@ impl SampleMap {
 
 /// Φ⁻¹(p) for p ∈ (0, 1): Wichura (1988), AS 241 PPND7.
 #[allow(clippy::excessive_precision)]
-fn normal_quantile_ppnd7(p: f32) -> f32 {
+fn normal_quantile_ppnd7(p: f32, sqrt: fn(f32) -> f32, ln: fn(f32) -> f32) -> f32 {
     let q = p - 0.5;
     if libm::fabsf(q) <= 0.425 {
         let r = 0.180625 - q * q;
@@ -359,7 +377,7 @@ fn normal_quantile_ppnd7(p: f32) -> f32 {
             f32::INFINITY
         };
     }
-    let mut r = libm::sqrtf(-libm::logf(tail));
+    let mut r = sqrt(-ln(tail));
     let z = if r <= 5.0 {
         r -= 1.6;
         (((0.170_238_211_03 * r + 1.306_728_481_6) * r + 2.756_815_390_0) * r + 1.423_437_277_7)
@@ -565,7 +583,7 @@ mod tests {
         // tails.
         for exponent in 1..=30 {
             let p = 0.5f64.powi(exponent);
-            let fast = f64::from(normal_quantile_ppnd7(p as f32));
+            let fast = f64::from(normal_quantile_ppnd7(p as f32, libm::sqrtf, libm::logf));
             let exact = inverse_normal_lower(p, 40.0);
             assert!(
                 (fast - exact).abs() < 2e-6 * exact.abs().max(1.0),

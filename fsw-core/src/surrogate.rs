@@ -706,8 +706,9 @@ mod tests {
         // Terms not closed downwards: (0,0), (1,1) lacks (1,0).
         let inputs = [spec(0.0, 1.0), spec(0.0, 1.0)];
         let gappy = SurrogateView::new(&inputs, 1, 1, &[0, 0, 1, 1], &[1.0, 2.0]).unwrap();
+        let mut gappy_plan = std::boxed::Box::new(EvaluationPlan::<f64>::new());
         assert_eq!(
-            std::boxed::Box::new(EvaluationPlan::<f64>::new()).prepare(&gappy),
+            gappy_plan.prepare(&gappy),
             Err(EvalError::NotDownwardClosed)
         );
     }
