@@ -85,3 +85,25 @@ fn the_firmware_s_benchmark_tables_are_up_to_date() {
         store.install(&image).unwrap();
     }
 }
+
+/// The on-target test suite compares each section of the checks with the
+/// host's fingerprint in `hil-sim/firmware/tests/expected.txt`: that file
+/// must be what the host computes today.
+#[test]
+fn the_on_target_tests_expect_what_the_host_computes() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/firmware/tests/expected.txt");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_firmware-reference"))
+        .arg("--expected")
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "the host's checks fail");
+    let computed = String::from_utf8(output.stdout).unwrap();
+    if std::env::var_os("FIRMWARE_TABLES_BLESS").is_some() {
+        std::fs::write(path, &computed).unwrap();
+    }
+    let committed = std::fs::read_to_string(path).unwrap();
+    assert!(
+        committed == computed,
+        "{path} is stale:\n{computed}rewrite with FIRMWARE_TABLES_BLESS=1 cargo test -p hil-sim --test firmware_tables"
+    );
+}

@@ -19,8 +19,10 @@ static mut PLAN: fsw_core::EvaluationPlan<f32> = fsw_core::EvaluationPlan::new()
 /// The table storage of the checks (RAM standing in for flash), on a
 /// 4-byte boundary.
 #[repr(C, align(4))]
-struct Nv([u8; checks::NV_LEN]);
-static mut NV: Nv = Nv([0; checks::NV_LEN]);
+struct Nv<const N: usize>([u8; N]);
+static mut NV: Nv<{ checks::NV_LEN }> = Nv([0; checks::NV_LEN]);
+/// Scratch memory of the power-cut section (two storages).
+static mut SCRATCH: Nv<{ checks::SCRATCH_LEN }> = Nv([0; checks::SCRATCH_LEN]);
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
@@ -52,9 +54,15 @@ fn main() -> ! {
     // SAFETY: as for the workspace.
     #[allow(static_mut_refs)]
     let plan: &mut fsw_core::EvaluationPlan<f32> = unsafe { &mut PLAN };
-    let failures = match hio::hstdout() {
-        Ok(stream) => checks::run(&mut HostOut(stream), workspace, plan, nv),
-        Err(()) => 1,
+    // SAFETY: as for the workspace.
+    #[allow(static_mut_refs)]
+    let scratch: &mut [u8] = unsafe { &mut SCRATCH.0 };
+    let failures = match (
+        hio::hstdout(),
+        checks::State::new(nv, workspace, plan, scratch),
+    ) {
+        (Ok(stream), Some(mut state)) => checks::run(&mut HostOut(stream), &mut state),
+        _ => 1,
     };
     debug::exit(if failures == 0 {
         debug::EXIT_SUCCESS
