@@ -7,18 +7,18 @@ use crate::real::Real;
 /// T_0 = 1, T_1 = t, T_{n+1} = 2t T_n − T_{n−1}.
 pub fn fill_basis<S: Real>(t: S, out: &mut [S]) {
     let two_t = t + t;
+    if let Some(first) = out.first_mut() {
+        *first = S::one();
+    }
+    if let Some(second) = out.get_mut(1) {
+        *second = t;
+    }
     let (mut previous, mut current) = (S::one(), t);
-    for (n, value) in out.iter_mut().enumerate() {
-        *value = match n {
-            0 => S::one(),
-            1 => t,
-            _ => {
-                let next = two_t * current - previous;
-                previous = current;
-                current = next;
-                next
-            }
-        };
+    for value in out.iter_mut().skip(2) {
+        let next = two_t * current - previous;
+        previous = current;
+        current = next;
+        *value = next;
     }
 }
 

@@ -32,6 +32,8 @@ extern crate std;
 pub mod chebyshev;
 pub mod conditioned;
 pub mod decision;
+#[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+mod kernel;
 pub mod link;
 pub mod math;
 pub mod measure;

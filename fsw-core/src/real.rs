@@ -17,11 +17,38 @@ pub trait Real: Float + FloatConst + Default + core::fmt::Debug + 'static {
     fn unit_roundoff() -> Self;
     /// Zero, as a constant (for `const` buffers).
     const ZERO: Self;
+    /// The 8-output planned sum (see `surrogate::EvaluationPlan`) by the
+    /// target's own kernel, into `out[..8]`: per term (`addresses[t]` the
+    /// addresses of its parent's product and of its basis value), the
+    /// product stored in `products[t]` and accumulated with the term's 8
+    /// coefficients. False where there is no kernel (the portable loop then
+    /// runs); on the Cortex-M4F the kernel is bit for bit that loop.
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    fn planned_sum_8(
+        addresses: &[[u32; 2]],
+        coefficients: &[Self],
+        products: &mut [Self; 2048],
+        basis: &[Self; 512],
+        out: &mut [Self],
+    ) -> bool {
+        let _ = (addresses, coefficients, products, basis, out);
+        false
+    }
     /// One, as a constant.
     const ONE: Self;
 }
 
 impl Real for f32 {
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    fn planned_sum_8(
+        addresses: &[[u32; 2]],
+        coefficients: &[f32],
+        products: &mut [f32; 2048],
+        basis: &[f32; 512],
+        out: &mut [f32],
+    ) -> bool {
+        crate::kernel::planned_sum_8(addresses, coefficients, products, basis, out)
+    }
     fn of(value: f64) -> Self {
         value as f32
     }

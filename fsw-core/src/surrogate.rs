@@ -391,6 +391,17 @@ pub struct EvaluationPlan<S> {
     prepared_for: (usize, usize, usize),
     products: [S; PRODUCT_SLOTS],
     basis: [S; BASIS_SLOTS],
+    /// The Cortex-M4F kernel's form of `entries`: per term, the addresses
+    /// of its parent's product and of its basis value, and the buffers'
+    /// addresses they were computed for (rebuilt when the plan has moved).
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    addresses: [[u32; 2]; MAX_TERMS],
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    addresses_for: (u32, u32),
+    /// Whether the kernel's pairs may run: no even term is the child of
+    /// the term just before it.
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    pairable: bool,
 }
 
 impl<S: Real> Default for EvaluationPlan<S> {
@@ -415,6 +426,12 @@ impl<S: Real> EvaluationPlan<S> {
             prepared_for: (0, 0, 0),
             products: [S::ZERO; PRODUCT_SLOTS],
             basis: [S::ZERO; BASIS_SLOTS],
+            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+            addresses: [[0; 2]; MAX_TERMS],
+            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+            addresses_for: (0, 0),
+            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+            pairable: false,
         }
     }
 
@@ -466,6 +483,16 @@ impl<S: Real> EvaluationPlan<S> {
         }
         self.terms = terms;
         self.prepared_for = (indices.as_ptr().addr(), indices.len(), d);
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+        {
+            self.pairable = self
+                .entries
+                .iter()
+                .enumerate()
+                .take(terms)
+                .all(|(t, &entry)| t < 2 || t % 2 == 1 || (entry & 0xffff) as usize != t - 1);
+            self.build_addresses();
+        }
         Ok(())
     }
 
@@ -509,8 +536,12 @@ impl<S: Real> EvaluationPlan<S> {
         if let Some(one) = self.products.get_mut(ONE_PRODUCT) {
             *one = S::one();
         }
-        let entries = self.entries.get(..self.terms).unwrap_or(&[]);
         let coefficients = view.coefficients();
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+        if m == 8 && self.kernel_sum(coefficients, out) {
+            return Ok(());
+        }
+        let entries = self.entries.get(..self.terms).unwrap_or(&[]);
         let (products, basis) = (&mut self.products, &self.basis);
         match m {
             1 => planned_sum::<S, 1>(entries, coefficients, products, basis, out),
@@ -524,6 +555,55 @@ impl<S: Real> EvaluationPlan<S> {
             _ => return view.evaluate(x, out),
         }
         Ok(())
+    }
+}
+
+#[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+impl<S: Real> EvaluationPlan<S> {
+    /// The buffers' addresses now.
+    fn buffer_addresses(&self) -> (u32, u32) {
+        // Exposed: the kernel reads through these addresses.
+        (
+            self.products.as_ptr().expose_provenance() as u32,
+            self.basis.as_ptr().expose_provenance() as u32,
+        )
+    }
+
+    /// Every term's two addresses in today's buffers.
+    fn build_addresses(&mut self) {
+        let bases = self.buffer_addresses();
+        let size = core::mem::size_of::<S>() as u32;
+        for (address, &entry) in self
+            .addresses
+            .iter_mut()
+            .zip(&self.entries)
+            .take(self.terms)
+        {
+            let parent = entry & (PRODUCT_SLOTS as u32 - 1);
+            let slot = (entry >> 16) & (BASIS_SLOTS as u32 - 1);
+            *address = [bases.0 + parent * size, bases.1 + slot * size];
+        }
+        self.addresses_for = bases;
+    }
+
+    /// The 8-output sum by the target's kernel ([`Real::planned_sum_8`]):
+    /// false if the scalar has none (then the portable loop runs).
+    fn kernel_sum(&mut self, coefficients: &[S], out: &mut [S]) -> bool {
+        if !self.pairable {
+            return false;
+        }
+        if self.addresses_for != self.buffer_addresses() {
+            // Moved since it was prepared.
+            self.build_addresses();
+        }
+        let addresses = self.addresses.get(..self.terms).unwrap_or(&[]);
+        S::planned_sum_8(
+            addresses,
+            coefficients,
+            &mut self.products,
+            &self.basis,
+            out,
+        )
     }
 }
 

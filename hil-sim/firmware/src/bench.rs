@@ -251,6 +251,57 @@ fn main() -> ! {
             workspace.n_terms(),
             instructions(moments)
         );
+        // One quasi-Monte Carlo sample's parts, 256 times each: the Sobol'
+        // step, the six truncated-Gaussian maps, the conditioned expansion's
+        // speed and angle.
+        {
+            let n = workspace.n_uncertain();
+            let sobol = fsw_core::sobol::Sobol::new();
+            let mut state = [0u32; 16];
+            let t_sobol = measure(|| {
+                for index in 1..=256u32 {
+                    sobol.advance(core::hint::black_box(&mut state[..n]), index);
+                }
+            });
+            let maps: [fsw_core::measure::SampleMap; 6] = core::array::from_fn(|k| {
+                fsw_core::measure::SampleMap::new(
+                    workspace.measure(k).unwrap_or(tables::Measure::Uniform),
+                )
+            });
+            let mut t = [0.0f32; 6];
+            let t_maps = measure(|| {
+                for index in 0..256u32 {
+                    let u = (index as f32 + 0.5) / 256.0;
+                    for (value, map) in t.iter_mut().zip(&maps) {
+                        *value = map.apply(core::hint::black_box(u));
+                    }
+                    core::hint::black_box(&t);
+                }
+            });
+            let mut sum = 0.0f32;
+            let t_terms = measure(|| {
+                for _ in 0..256u32 {
+                    let (speed, angle) = workspace.speed_and_angle(core::hint::black_box(&t[..n]));
+                    sum += speed + angle;
+                }
+            });
+            core::hint::black_box(sum);
+            hprintln!(
+                "| one sample: Sobol' step ({} dimensions) | {} |",
+                n,
+                instructions(t_sobol) / 256
+            );
+            hprintln!(
+                "| one sample: {} truncated-Gaussian maps | {} |",
+                n,
+                instructions(t_maps) / 256
+            );
+            hprintln!(
+                "| one sample: speed and angle through the {} conditioned terms | {} |",
+                workspace.n_terms(),
+                instructions(t_terms) / 256
+            );
+        }
         let navigated: [f32; 3] = [x[0], x[1], x[2]];
         for (point, label) in [
             (

@@ -171,9 +171,10 @@ pub type Section = fn(&mut dyn Write, &mut State<'_>) -> u32;
 
 /// Every section, in the order they run (each builds on the store the
 /// previous ones left).
-pub const SECTIONS: [(&str, Section); 6] = [
+pub const SECTIONS: [(&str, Section); 7] = [
     ("tables", tables_section),
     ("evaluator", evaluator_section),
+    ("plans", plans_section),
     ("decisions", decisions_section),
     ("bench", bench_section),
     ("storage", storage_section),
@@ -290,6 +291,85 @@ fn evaluator_section(out: &mut dyn Write, state: &mut State<'_>) -> u32 {
         failures += u32::from(!refused);
     }
     failures
+}
+
+/// Total-degree surrogates of 2 to 4 inputs and 8 outputs (6 to 35 terms:
+/// odd and even counts) built on board: the planned evaluation is the
+/// evaluator's bits at points across the box.
+fn plans_section(out: &mut dyn Write, state: &mut State<'_>) -> u32 {
+    let mut failures = 0u32;
+    for (d, degree) in [(2usize, 2u8), (2, 3), (3, 3), (4, 3), (3, 4)] {
+        let Some((table, count)) = total_degree_table(d, degree) else {
+            return failures + 1;
+        };
+        let Ok(view) = fsw_core::SurrogateView::of_table(&table) else {
+            return failures + 1;
+        };
+        let prepared = state.plan.prepare(&view);
+        let mut identical = prepared.is_ok();
+        let mut last = 0u32;
+        for case in 0..4u32 {
+            let x: [f32; 4] = core::array::from_fn(|k| {
+                let fraction = (((case * 5 + k as u32 * 3) % 7) as f32) / 6.0;
+                -1.0 - k as f32 + (3.0 + 2.0 * k as f32) * fraction
+            });
+            let x = x.get(..d).unwrap_or(&[]);
+            let (mut a, mut b) = ([0.0f32; 8], [0.0f32; 8]);
+            identical &= view.evaluate(x, &mut a).is_ok()
+                && state.plan.evaluate(&view, x, &mut b).is_ok()
+                && a.map(f32::to_bits) == b.map(f32::to_bits);
+            last = b[3].to_bits();
+        }
+        let _ = writeln!(
+            out,
+            "plan of {d} inputs, degree {degree}, {count} terms: {:?}, identical {identical}, {last:08x}",
+            prepared.map(|()| "prepared")
+        );
+        failures += u32::from(!identical);
+    }
+    failures
+}
+
+/// A surrogate of `d` ≤ 4 uniform inputs (input k on [−1 − k, 2 + k]) and
+/// 8 outputs over every multi-index of total degree ≤ `degree`, in
+/// canonical order, with fixed coefficients; and its term count.
+fn total_degree_table(d: usize, degree: u8) -> Option<(tables::SurrogateTable<f32>, u32)> {
+    let spec = |k: usize| {
+        tables::InputSpec::new(
+            "x",
+            "m",
+            -1.0 - k as f32,
+            2.0 + k as f32,
+            tables::Measure::Uniform,
+            tables::InputRole::Uncertain,
+        )
+        .ok()
+    };
+    let inputs = [spec(0)?, spec(1)?, spec(2)?, spec(3)?];
+    let output = tables::OutputSpec::new("y", "m", 0.0f32).ok()?;
+    let outputs: [tables::OutputSpec<f32>; 8] = core::array::from_fn(|_| output.clone());
+    let mut table = tables::SurrogateTable::new(inputs.get(..d)?, &outputs, degree).ok()?;
+    let base = u32::from(degree) + 1;
+    let mut count = 0u32;
+    for total in 0..=u32::from(degree) {
+        for code in 0..base.pow(d as u32) {
+            let mut index = [0u8; 4];
+            let mut rest = code;
+            for entry in index.iter_mut().take(d).rev() {
+                *entry = (rest % base) as u8;
+                rest /= base;
+            }
+            if index.iter().map(|&n| u32::from(n)).sum::<u32>() != total {
+                continue;
+            }
+            let coefficients: [f32; 8] = core::array::from_fn(|o| {
+                (((count * 7 + o as u32 * 3) % 13) as f32 - 6.0) / (1.0 + total as f32)
+            });
+            count += 1;
+            table.push_term(index.get(..d)?, &coefficients).ok()?;
+        }
+    }
+    Some((table, count))
 }
 
 /// Decisions with the golden tables (a NaN among them).

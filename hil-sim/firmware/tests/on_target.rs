@@ -1,7 +1,7 @@
 //! The on-target tests (defmt-test, in QEMU: `cargo test --release` in
 //! this crate): one test per section of the checks (`src/checks.rs`) —
 //! table decoding and validation, the store's upload state machine, the
-//! evaluator and its plan, the decisions, the table storage after a reset,
+//! evaluator, evaluation plans (the Cortex-M4F kernel), the decisions, the table storage after a reset,
 //! a power loss at every write of an upload — each required to pass and
 //! to print exactly the host's lines (their CRC-32 and count, from
 //! `tests/expected.txt`, written on the host by `cargo run -p hil-sim
@@ -78,6 +78,11 @@ mod tests {
     #[test]
     fn evaluator(state: &mut checks::State<'static>) {
         check("evaluator", state);
+    }
+
+    #[test]
+    fn plans(state: &mut checks::State<'static>) {
+        check("plans", state);
     }
 
     #[test]
