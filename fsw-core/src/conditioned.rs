@@ -170,6 +170,17 @@ pub struct DecisionWorkspace {
     /// Term index + 1 per hash slot (0: empty).
     index: [u16; HASH_SLOTS],
     values: [f32; VALUES_LEN],
+    /// The Cortex-M4F kernel's form of `plan`: per term, the addresses of
+    /// its parent's product and basis value in `values`, and the speed and
+    /// angle coefficients' bits; the address of `values` they were built
+    /// for (rebuilt when the workspace has moved), and whether the pairs
+    /// may run (no even term the child of the term before it).
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    kernel_plan: [[u32; 4]; MAX_CONDITIONED_TERMS],
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    kernel_for: u32,
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    pairable: bool,
 }
 
 impl Default for DecisionWorkspace {
@@ -196,6 +207,12 @@ impl DecisionWorkspace {
             }; MAX_CONDITIONED_TERMS],
             index: [0; HASH_SLOTS],
             values: [0.0; VALUES_LEN],
+            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+            kernel_plan: [[0; 4]; MAX_CONDITIONED_TERMS],
+            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+            kernel_for: 0,
+            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+            pairable: false,
         }
     }
 
@@ -425,7 +442,55 @@ impl DecisionWorkspace {
                 };
             }
         }
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+        {
+            self.pairable = self
+                .plan
+                .iter()
+                .enumerate()
+                .take(self.terms)
+                .all(|(t, entry)| t < 2 || t % 2 == 1 || usize::from(entry.parent) != t - 1);
+            self.build_kernel_plan();
+        }
         Ok(())
+    }
+
+    /// The kernel's plan for today's address of `values`.
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+    fn build_kernel_plan(&mut self) {
+        // Exposed: the kernel reads through these addresses.
+        let base = self.values.as_ptr().expose_provenance() as u32;
+        for (target, entry) in self.kernel_plan.iter_mut().zip(&self.plan).take(self.terms) {
+            let parent = (usize::from(entry.parent) & VALUES_MASK) as u32;
+            let slot = (usize::from(entry.slot) & VALUES_MASK) as u32;
+            *target = [
+                base + 4 * parent,
+                base + 4 * slot,
+                entry.speed.to_bits(),
+                entry.angle.to_bits(),
+            ];
+        }
+        self.kernel_for = base;
+    }
+
+    /// Every term's product from the current basis rows, and the speed and
+    /// angle sums: the kernel on the Cortex-M4F, else the portable loop
+    /// (the same numbers).
+    fn sum(&mut self) -> (f32, f32) {
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
+        if self.pairable && self.terms > 0 {
+            if self.kernel_for != self.values.as_ptr().addr() as u32 {
+                self.build_kernel_plan();
+            }
+            if let Some(one) = self.values.get_mut(ONE_SLOT) {
+                *one = 1.0;
+            }
+            let plan = self.kernel_plan.get(..self.terms).unwrap_or(&[]);
+            if let Some(sums) = crate::kernel::sample_sum_2(plan, &mut self.values) {
+                return sums;
+            }
+        }
+        sample_sum(self.plan.get(..self.terms).unwrap_or(&[]), &mut self.values)
     }
 
     /// Means and landing-position covariance (see the module docs).
@@ -455,7 +520,7 @@ impl DecisionWorkspace {
             }
         }
         // Every term's product of its rows' entries (the sums are unused).
-        let _ = sample_sum(self.plan.get(..self.terms).unwrap_or(&[]), &mut self.values);
+        let _ = self.sum();
         let mut mean = [0.0f32; DECISION_OUTPUTS];
         for (row, &g) in self
             .coefficients
@@ -582,8 +647,7 @@ impl DecisionWorkspace {
                 fill_basis(t, row);
             }
         }
-        let plan = self.plan.get(..self.terms).unwrap_or(&[]);
-        sample_sum(plan, &mut self.values)
+        self.sum()
     }
 
     /// The conditioned terms as (degrees per uncertain input, the decision

@@ -1,6 +1,9 @@
-//! The Cortex-M4F kernel of the 8-output planned sum (the only assembly of
-//! the flight core, and its only `unsafe`).
+//! The Cortex-M4F kernels of the flight core's two hot sums (its only
+//! assembly, and its only `unsafe`): the 8-output planned sum of
+//! `EvaluationPlan`, and the decision samples' speed and angle through the
+//! conditioned expansion (`DecisionWorkspace`).
 //!
+//! **8 outputs.**
 //! Two terms per loop turn: per term one `ldm` of its two addresses, the
 //! parent's product and the basis value loaded and multiplied; both
 //! products stored by one `vstm`, both terms' 16 coefficients loaded by one
@@ -147,4 +150,91 @@ pub(crate) fn planned_sum_8(
         *o = a;
     }
     true
+}
+
+/// The decision samples' sum: Σ_terms (c_speed, c_angle) · p_t, with
+/// p_t = *parent_t · *basis_t stored in `values[t]`. `plan[t]` is (parent
+/// product address, basis value address, c_speed bits, c_angle bits); the
+/// addresses inside `values` (a parent before its term and, for even
+/// `t ≥ 2`, not `t − 1`). `None` if the arrays do not fit together.
+///
+/// Two terms per loop turn, 9 instructions a term: both terms' addresses
+/// and coefficients by two `ldm`/`vldm` each, their factors loaded and
+/// multiplied, both products stored by one `vstm`, and four `vmla.f32`;
+/// the same operations, in the same order, as the portable loop.
+#[allow(unsafe_code)]
+pub(crate) fn sample_sum_2(plan: &[[u32; 4]], values: &mut [f32; 1024]) -> Option<(f32, f32)> {
+    let terms = plan.len();
+    if terms == 0 || terms > 512 {
+        return None;
+    }
+    let base = values.as_ptr().addr() as u32;
+    let index = |address: u32| (address.wrapping_sub(base) / 4) as usize;
+    let mut sums = [0.0f32; 2];
+    let term = |t: usize, sums: &mut [f32; 2], values: &mut [f32; 1024]| {
+        let Some(&[parent, slot, speed, angle]) = plan.get(t) else {
+            return;
+        };
+        let product = values.get(index(parent)).copied().unwrap_or(f32::NAN)
+            * values.get(index(slot)).copied().unwrap_or(f32::NAN);
+        if let Some(target) = values.get_mut(t) {
+            *target = product;
+        }
+        sums[0] += f32::from_bits(speed) * product;
+        sums[1] += f32::from_bits(angle) * product;
+    };
+    term(0, &mut sums, values);
+    let pairs = (terms - 1) / 2;
+    if pairs > 0 {
+        let (Some(pair_plan), Some(pair_products)) = (plan.get(1..), values.get_mut(1..)) else {
+            return None;
+        };
+        // SAFETY: the loop reads 2 × `pairs` entries of `plan[1..]`
+        // (there are `terms − 1` ≥ 2 × `pairs`), writes 2 × `pairs` floats
+        // into `values[1..]` (fewer than 512 ≤ its length), reads one float
+        // at each address of an entry — inside `values` by the contract
+        // above, written before it is read — and loads and stores the two
+        // sums. The floating-point registers it uses are saved on the stack
+        // and restored; the core registers are declared.
+        unsafe {
+            core::arch::asm!(
+                "vpush {{s16-s27}}",
+                "vpush {{s0-s3}}",
+                "vldmia {sums}, {{s24-s25}}",
+                "2:",
+                "ldmia {plan}!, {{r4, r5}}",
+                "vldr s16, [r4]",
+                "vldr s18, [r5]",
+                "vldmia {plan}!, {{s0-s1}}",
+                "vmul.f32 s16, s16, s18",
+                "ldmia {plan}!, {{r4, r5}}",
+                "vldr s17, [r4]",
+                "vldr s19, [r5]",
+                "vldmia {plan}!, {{s2-s3}}",
+                "vmul.f32 s17, s17, s19",
+                "vstmia {prod}!, {{s16-s17}}",
+                "vmla.f32 s24, s0, s16",
+                "vmla.f32 s25, s1, s16",
+                "vmla.f32 s24, s2, s17",
+                "vmla.f32 s25, s3, s17",
+                "subs {n}, {n}, #1",
+                "bne 2b",
+                "vstmia {sums}, {{s24-s25}}",
+                "vpop {{s0-s3}}",
+                "vpop {{s16-s27}}",
+                plan = inout(reg) pair_plan.as_ptr() => _,
+                prod = inout(reg) pair_products.as_mut_ptr() => _,
+                n = inout(reg) pairs => _,
+                sums = in(reg) sums.as_mut_ptr(),
+                // The pair's addresses: r4 the parent's product, r5 the
+                // basis value (ldm fills the lower-numbered register first).
+                out("r4") _,
+                out("r5") _,
+            );
+        }
+    }
+    if (terms - 1) % 2 == 1 {
+        term(terms - 1, &mut sums, values);
+    }
+    Some((sums[0], sums[1]))
 }
