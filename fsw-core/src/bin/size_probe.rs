@@ -32,15 +32,17 @@ fn main() {
 #[cfg(target_os = "none")]
 use core::hint::black_box;
 #[cfg(target_os = "none")]
-use fsw_core::link::{MAX_FRAME_LEN, handle_frame_persisted};
+use fsw_core::link::{MAX_FRAME_LEN, handle_frame};
 #[cfg(target_os = "none")]
 use fsw_core::nv::RamStorage;
 #[cfg(target_os = "none")]
 use fsw_core::{DecisionWorkspace, TableStore};
 
-/// The table store, in `.bss`: its size is the store's static RAM.
+/// The store over its storage, in `.bss`: its size is the store's static
+/// RAM (the storage itself is flash on board, not counted).
 #[cfg(target_os = "none")]
-static mut STORE: TableStore = TableStore::new();
+static mut STORE: core::mem::MaybeUninit<TableStore<RamStorage<&'static mut [u8]>>> =
+    core::mem::MaybeUninit::uninit();
 /// The decisions' workspace, in `.bss` too.
 #[cfg(target_os = "none")]
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
@@ -53,27 +55,29 @@ fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
     }
 }
 
-/// Entry point: feed frames to the link handler forever.
+/// Entry point: open the storage, then feed frames to the link handler
+/// forever.
 #[cfg(target_os = "none")]
 #[unsafe(no_mangle)]
 pub extern "C" fn _start() -> ! {
     // SAFETY: the only references to STORE and WORKSPACE, taken once, in a
     // single thread.
-    let store = unsafe { &mut *core::ptr::addr_of_mut!(STORE) };
+    let store_place = unsafe { &mut *core::ptr::addr_of_mut!(STORE) };
     let workspace = unsafe { &mut *core::ptr::addr_of_mut!(WORKSPACE) };
     // The table storage is flash on board (memory-mapped, not RAM): an
-    // opaque empty window links the storage code without counting bytes.
-    let mut storage = RamStorage::new(black_box(&mut []), 2048);
+    // opaque window links the storage code without counting bytes.
+    let window: &'static mut [u8] = black_box(&mut []);
+    let storage = RamStorage::new(window, 2048);
     let mut frame = [0u8; MAX_FRAME_LEN];
     let mut reply = [0u8; MAX_FRAME_LEN];
+    if let Ok((store, _)) = TableStore::open(storage) {
+        let store = store_place.write(store);
+        loop {
+            let result = handle_frame(store, workspace, black_box(&mut frame), &mut reply);
+            black_box((&reply, result.ok()));
+        }
+    }
     loop {
-        let result = handle_frame_persisted(
-            store,
-            workspace,
-            &mut storage,
-            black_box(&mut frame),
-            &mut reply,
-        );
-        black_box((&reply, result.ok()));
+        core::hint::spin_loop();
     }
 }

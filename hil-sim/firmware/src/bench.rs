@@ -246,6 +246,32 @@ fn main() -> ! {
                 Err(_) => failures += 1,
             }
         });
+        // The two parts: conditioning alone, then the moments alone.
+        let t_condition = measure(|| {
+            if workspace
+                .condition(
+                    core::hint::black_box(&view),
+                    marginals.get(..d).unwrap_or(&[]),
+                    [0, 1, 2, 3, 4],
+                )
+                .is_err()
+            {
+                failures += 1;
+            }
+        });
+        let t_moments = measure(|| {
+            if core::hint::black_box(workspace.moments()).is_err() {
+                failures += 1;
+            }
+        });
+        hprintln!(
+            "| of which conditioning on the navigated state | {} |",
+            instructions(t_condition)
+        );
+        hprintln!(
+            "| of which the moments (1-D moments, Gram factors, means, covariance) | {} |",
+            instructions(t_moments)
+        );
         hprintln!(
             "| conditioned moments of that table (3 navigated fixed, {} terms left) | {} |",
             workspace.n_terms(),
