@@ -17,7 +17,10 @@ SECTIONS
   {
     *(.nv .nv.*);
   } > NVM
-} INSERT AFTER .bss;
+} INSERT AFTER .rodata;
+/* After .rodata, not .bss: cortex-m-rt ends its zeroed .bss at the
+   location after any section inserted after .bss (it would then zero up
+   to the table storage's end, and fault). */
 
 /* The stack is at most 8 KiB: that much must stay free above .bss. */
 _stack_budget = 8K;

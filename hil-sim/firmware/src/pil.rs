@@ -96,13 +96,61 @@ impl Uart {
     }
 }
 
-/// One defmt line per reply: every decision in full, the rest by kind.
+/// The word the free RAM below the stack is painted with at boot.
+const STACK_PAINT: u32 = 0x5A5A_A5A5;
+
+unsafe extern "C" {
+    /// Start of the RAM above the static data (cortex-m-rt).
+    static mut __sheap: u32;
+    /// The initial stack pointer: the top of RAM (cortex-m-rt).
+    static _stack_start: u32;
+}
+
+/// Paint the RAM between the static data and the stack (less a margin for
+/// this function's own frame), so that [`stack_used`] can tell how deep
+/// the stack has ever grown.
+#[inline(never)]
+fn paint_stack() {
+    let stack_pointer = cortex_m::register::msp::read() as usize;
+    // SAFETY: the words from the end of the static data up to 256 bytes
+    // below this frame are unused RAM (nothing lives there before the
+    // stack grows into it); written once, at boot.
+    unsafe {
+        let mut word = core::ptr::addr_of_mut!(__sheap);
+        while (word as usize) + 256 < stack_pointer {
+            core::ptr::write_volatile(word, STACK_PAINT);
+            word = word.add(1);
+        }
+    }
+}
+
+/// The deepest the stack has grown since boot, in bytes: from the top of
+/// RAM down to the lowest word no longer painted.
+fn stack_used() -> u32 {
+    // SAFETY: reads of the painted region, from its start upwards, within
+    // RAM (it ends at the stack's top).
+    unsafe {
+        let top = core::ptr::addr_of!(_stack_start) as usize;
+        let mut word = core::ptr::addr_of!(__sheap);
+        while (word as usize) < top && core::ptr::read_volatile(word) == STACK_PAINT {
+            word = word.add(1);
+        }
+        (top - word as usize) as u32
+    }
+}
+
+/// One defmt line per reply: every decision in full (with the deepest
+/// stack so far), the rest by kind.
 fn log_reply(frame: &mut [u8]) {
     match decode_frame::<Telemetry<'_>>(frame) {
-        Ok(Telemetry::Decision(decision)) => defmt::info!("decision {}", decision),
+        Ok(Telemetry::Decision(decision)) => {
+            defmt::info!("decision {} stack {=u32} B", decision, stack_used())
+        }
         Ok(Telemetry::Nak(error)) => defmt::warn!("refused: {}", error),
         Ok(Telemetry::FrameRejected(error)) => defmt::warn!("frame rejected: {}", error),
-        Ok(Telemetry::Committed(_)) => defmt::info!("table committed"),
+        Ok(Telemetry::Committed(_)) => {
+            defmt::info!("table committed, stack {=u32} B", stack_used())
+        }
         Ok(_) => defmt::debug!("acknowledged"),
         Err(error) => defmt::error!("reply does not decode: {}", error),
     }
@@ -110,6 +158,7 @@ fn log_reply(frame: &mut [u8]) {
 
 #[entry]
 fn main() -> ! {
+    paint_stack();
     // SAFETY: taken once, here; no interrupts, one thread.
     #[allow(static_mut_refs)]
     let (workspace, nv): (&mut DecisionWorkspace, &mut [u8]) =
@@ -122,8 +171,9 @@ fn main() -> ! {
                 .filter(|(_, outcome)| matches!(outcome, fsw_core::nv::Restored::Loaded { .. }))
                 .count();
             defmt::info!(
-                "boot: {=usize} tables restored from the table storage",
-                active
+                "boot: {=usize} tables restored from the table storage, stack {=u32} B",
+                active,
+                stack_used()
             );
             store
         }
