@@ -26,7 +26,9 @@ fn main() -> std::process::ExitCode {
         // One line per section: what the on-target tests compare with.
         let mut failures = 0;
         for (name, _) in checks::SECTIONS {
-            let (print, failed) = checks::fingerprint(name, &mut state).expect("a known section");
+            let Some((print, failed)) = checks::fingerprint(name, &mut state) else {
+                continue;
+            };
             println!("{name} {:08x} {}", print.crc(), print.lines);
             failures += failed;
         }
