@@ -12,8 +12,8 @@
 # 64 KiB of RAM, the tables in the flash region), so the campaign runs in
 # the reference processor's memory. The firmware's defmt log (semihosting)
 # is decoded with defmt-print and must hold every decision, each with the
-# deepest the stack has grown (painted RAM), which must fit the RAM the
-# static data leaves (it is compared with its 8 KiB budget). Files in
+# deepest the stack has grown (painted RAM), which must stay within its
+# 8 KiB budget. Files in
 # out/pil-check/. Needs qemu-system-arm (and defmt-print for the log).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -44,13 +44,12 @@ if command -v defmt-print > /dev/null; then
     sysroot=$(rustc --print sysroot)
     llvm_size=$(find "$sysroot" -name llvm-size -type f | head -n 1)
     static=$("$llvm_size" -A "$elf" | awk '$1 == ".bss" || $1 == ".data" || $1 == ".uninit" {s += $2} END {print s}')
-    if [ -z "$stack" ] || [ $((stack + static)) -gt 65536 ]; then
-        echo "the firmware's stack grew to ${stack:-?} bytes: with $static bytes of static data, beyond the 64 KiB" >&2
+    echo "firmware defmt log: $logged decisions logged (out/pil-check/firmware.log)"
+    echo "RAM in the budget profile: $static B static + ${stack:-?} B deepest stack = $((static + ${stack:-0})) B of 65,536 (stack budget 8,192 B)"
+    if [ -z "$stack" ] || [ "$stack" -gt 8192 ]; then
+        echo "the firmware's stack grew to ${stack:-?} bytes, beyond its 8 KiB budget" >&2
         exit 1
     fi
-    within=$([ "$stack" -le 8192 ] && echo "within" || echo "over")
-    echo "firmware defmt log: $logged decisions logged (out/pil-check/firmware.log)"
-    echo "RAM in the budget profile: $static B static + $stack B deepest stack = $((static + stack)) B of 65,536; the stack is $within its 8,192 B budget"
 else
     echo "defmt-print not installed: the firmware's log is left encoded in out/pil-check/firmware.defmt"
 fi

@@ -170,6 +170,9 @@ pub struct DecisionWorkspace {
     /// Term index + 1 per hash slot (0: empty).
     index: [u16; HASH_SLOTS],
     values: [f32; VALUES_LEN],
+    /// The Cholesky factor of a 1-D Gram matrix (2.2 KB: here rather than
+    /// on the decision's stack).
+    factor: [f32; TRIANGLE_LEN],
     /// The Cortex-M4F kernel's form of `plan`: per term, the addresses of
     /// its parent's product and basis value in `values`, and the speed and
     /// angle coefficients' bits; the address of `values` they were built
@@ -207,6 +210,7 @@ impl DecisionWorkspace {
             }; MAX_CONDITIONED_TERMS],
             index: [0; HASH_SLOTS],
             values: [0.0; VALUES_LEN],
+            factor: [0.0; TRIANGLE_LEN],
             #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
             kernel_plan: [[0; 4]; MAX_CONDITIONED_TERMS],
             #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
@@ -536,15 +540,14 @@ impl DecisionWorkspace {
         // the Chebyshev basis) to the orthonormal bases, one input at a
         // time, in place.
         let mut factor_of: Option<Measure> = None;
-        let mut factor = [0.0f32; TRIANGLE_LEN];
         for position in 0..self.n_uncertain {
             let measure = self.measure(position).ok_or(ConditionError::Mismatch)?;
             if factor_of != Some(measure) {
                 fill(measure, &mut moments_1d);
-                cholesky_of_gram(&moments_1d, p, &mut factor)?;
+                cholesky_of_gram(&moments_1d, p, &mut self.factor)?;
                 factor_of = Some(measure);
             }
-            self.convert_along(position, &factor);
+            self.convert_along(position);
         }
         let mut position_covariance = [[0.0f32; 3]; 3];
         for d in self.coefficients.iter().take(self.terms).skip(1) {
@@ -567,7 +570,8 @@ impl DecisionWorkspace {
 
     /// Apply d_b = Σ_{a≥b} L_ab c_a along uncertain input `position` to
     /// every fibre (the terms that differ only in that input's degree).
-    fn convert_along(&mut self, position: usize, factor: &[f32; TRIANGLE_LEN]) {
+    fn convert_along(&mut self, position: usize) {
+        let factor = &self.factor;
         let unit = unit_key(position);
         let mut fibre = [0usize; BASIS_ROW];
         for term in 0..self.terms {

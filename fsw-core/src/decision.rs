@@ -194,6 +194,9 @@ pub fn largest_eigenvalue_symmetric3(a: [[f32; 3]; 3]) -> f32 {
 /// let decision = decide(&store, &mut workspace, DecisionPoint::Braking, &[f32::NAN]);
 /// assert!(decision.reasons.contains(Reasons::NON_FINITE_INPUT));
 /// ```
+// Out of line: its frame (the surrogate's inputs and outputs, the limits
+// and boundary) then adds to the stack only while a decision runs.
+#[inline(never)]
 pub fn decide<S: Storage>(
     store: &TableStore<S>,
     workspace: &mut DecisionWorkspace,

@@ -349,6 +349,22 @@ fn u32_of(value: usize) -> u32 {
     u32::try_from(value).unwrap_or(u32::MAX)
 }
 
+/// Program `data` into `storage` at `offset` and read it back.
+fn program_verified<S: Storage>(
+    storage: &mut S,
+    offset: usize,
+    data: &[u8],
+) -> Result<(), StorageError> {
+    storage.program(offset, data)?;
+    let end = offset
+        .checked_add(data.len())
+        .ok_or(StorageError::OutOfRange)?;
+    if storage.contents().get(offset..end) != Some(data) {
+        return Err(StorageError::Verify);
+    }
+    Ok(())
+}
+
 /// What [`TableStore::open`] found in each slot, in layout order.
 pub type RestoreReport = [(TableKey, Restored); SLOT_COUNT];
 
@@ -618,14 +634,7 @@ impl<S: Storage> TableStore<S> {
 
     /// Program `data` at `offset` and read it back.
     fn program(&mut self, offset: usize, data: &[u8]) -> Result<(), StorageError> {
-        self.storage.program(offset, data)?;
-        let end = offset
-            .checked_add(data.len())
-            .ok_or(StorageError::OutOfRange)?;
-        if self.storage.contents().get(offset..end) != Some(data) {
-            return Err(StorageError::Verify);
-        }
-        Ok(())
+        program_verified(&mut self.storage, offset, data)
     }
 
     /// Append `data` at `offset`, which must be exactly the next expected
@@ -714,9 +723,8 @@ impl<S: Storage> TableStore<S> {
             let shift = u8::try_from(shift.min(MAX_SHIFT)).unwrap_or(0);
             let at =
                 image_offset(&self.layout, key, bank, shift).ok_or(StorageError::OutOfRange)?;
-            let head = self.upload.head;
-            let held = self.upload.held;
-            self.program(at, head.get(..held).unwrap_or(&[]))?;
+            let held = self.upload.head.get(..self.upload.held).unwrap_or(&[]);
+            program_verified(&mut self.storage, at, held)?;
             self.upload.shift = Some(shift);
         }
         if rest.is_empty() {

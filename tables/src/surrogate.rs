@@ -630,68 +630,58 @@ fn le_f32(bytes: &[u8]) -> f32 {
     f32::from_le_bytes(word)
 }
 
-/// The head of a surrogate payload: the declared dimensions, the inputs and
-/// outputs, and the multi-index array's length (what comes before the
-/// large arrays).
-struct SurrogateHead {
-    declared: Declared,
-    inputs: Vec<InputSpec<f32>, MAX_INPUTS>,
-    outputs: Vec<OutputSpec<f32>, MAX_OUTPUTS>,
-    multi_index_len: usize,
-}
-
-impl SurrogateHead {
-    fn read(reader: &mut Reader<'_>) -> Result<SurrogateHead, TableError> {
-        let declared = Declared {
-            n_inputs: reader.u8()?,
-            n_outputs: reader.u8()?,
-            n_terms: reader.u16()?,
-            max_degree: reader.u8()?,
+/// Read the head of a surrogate payload — the declared dimensions, the
+/// inputs and outputs (into the given vectors, built where the caller
+/// keeps them: no kilobyte-sized value moves through the stack), and the
+/// multi-index array's length (what comes before the large arrays).
+fn read_head(
+    reader: &mut Reader<'_>,
+    inputs: &mut Vec<InputSpec<f32>, MAX_INPUTS>,
+    outputs: &mut Vec<OutputSpec<f32>, MAX_OUTPUTS>,
+) -> Result<(Declared, usize), TableError> {
+    let declared = Declared {
+        n_inputs: reader.u8()?,
+        n_outputs: reader.u8()?,
+        n_terms: reader.u16()?,
+        max_degree: reader.u8()?,
+    };
+    inputs.clear();
+    for _ in 0..reader.length()? {
+        let spec = InputSpec {
+            name: reader.string()?,
+            unit: reader.string()?,
+            lo: reader.f32()?,
+            hi: reader.f32()?,
+            measure: match reader.length()? {
+                0 => Measure::Uniform,
+                1 => Measure::Arcsine,
+                2 => Measure::TruncatedGaussian {
+                    k_sigma: reader.f32()?,
+                },
+                _ => return Err(TableError::PayloadMalformed),
+            },
+            role: match reader.length()? {
+                0 => InputRole::Navigated,
+                1 => InputRole::Uncertain,
+                _ => return Err(TableError::PayloadMalformed),
+            },
         };
-        let mut inputs = Vec::new();
-        for _ in 0..reader.length()? {
-            let spec = InputSpec {
-                name: reader.string()?,
-                unit: reader.string()?,
-                lo: reader.f32()?,
-                hi: reader.f32()?,
-                measure: match reader.length()? {
-                    0 => Measure::Uniform,
-                    1 => Measure::Arcsine,
-                    2 => Measure::TruncatedGaussian {
-                        k_sigma: reader.f32()?,
-                    },
-                    _ => return Err(TableError::PayloadMalformed),
-                },
-                role: match reader.length()? {
-                    0 => InputRole::Navigated,
-                    1 => InputRole::Uncertain,
-                    _ => return Err(TableError::PayloadMalformed),
-                },
-            };
-            inputs
-                .push(spec)
-                .map_err(|_| TableError::PayloadMalformed)?;
-        }
-        let mut outputs = Vec::new();
-        for _ in 0..reader.length()? {
-            let spec = OutputSpec {
-                name: reader.string()?,
-                unit: reader.string()?,
-                error_bound: reader.f32()?,
-            };
-            outputs
-                .push(spec)
-                .map_err(|_| TableError::PayloadMalformed)?;
-        }
-        let multi_index_len = reader.length()?;
-        Ok(SurrogateHead {
-            declared,
-            inputs,
-            outputs,
-            multi_index_len,
-        })
+        inputs
+            .push(spec)
+            .map_err(|_| TableError::PayloadMalformed)?;
     }
+    outputs.clear();
+    for _ in 0..reader.length()? {
+        let spec = OutputSpec {
+            name: reader.string()?,
+            unit: reader.string()?,
+            error_bound: reader.f32()?,
+        };
+        outputs
+            .push(spec)
+            .map_err(|_| TableError::PayloadMalformed)?;
+    }
+    Ok((declared, reader.length()?))
 }
 
 /// A surrogate payload read in place: the small fields parsed, the
@@ -717,24 +707,32 @@ pub struct SurrogateParts<'a> {
 impl<'a> SurrogateParts<'a> {
     /// Parse the structure of a surrogate payload (values unchecked).
     fn parse(payload: &'a [u8]) -> Result<SurrogateParts<'a>, TableError> {
+        let mut parts = SurrogateParts {
+            declared: Declared {
+                n_inputs: 0,
+                n_outputs: 0,
+                n_terms: 0,
+                max_degree: 0,
+            },
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+            multi_indices: &[],
+            coefficient_bytes: &[],
+            coefficient_offset: 0,
+        };
         let mut reader = Reader::new(payload);
-        let head = SurrogateHead::read(&mut reader)?;
-        let multi_indices = reader.bytes(head.multi_index_len)?;
+        let (declared, multi_index_len) =
+            read_head(&mut reader, &mut parts.inputs, &mut parts.outputs)?;
+        parts.declared = declared;
+        parts.multi_indices = reader.bytes(multi_index_len)?;
         let count = reader.length()?;
         if count > COEFFICIENT_LEN {
             return Err(TableError::PayloadMalformed);
         }
-        let coefficient_offset = reader.position();
-        let coefficient_bytes =
+        parts.coefficient_offset = reader.position();
+        parts.coefficient_bytes =
             reader.bytes(count.checked_mul(4).ok_or(TableError::PayloadMalformed)?)?;
-        Ok(SurrogateParts {
-            declared: head.declared,
-            inputs: head.inputs,
-            outputs: head.outputs,
-            multi_indices,
-            coefficient_bytes,
-            coefficient_offset,
-        })
+        Ok(parts)
     }
 
     /// Number of inputs d.
@@ -805,14 +803,15 @@ pub fn surrogate_coefficient_offset(image_start: &[u8]) -> Option<usize> {
         return None;
     }
     let mut reader = Reader::new(image_start.get(HEADER_LEN..)?);
-    let head = SurrogateHead::read(&mut reader).ok()?;
-    let count = usize::from(head.declared.n_terms) * usize::from(head.declared.n_outputs);
+    let (mut inputs, mut outputs) = (Vec::new(), Vec::new());
+    let (declared, multi_index_len) = read_head(&mut reader, &mut inputs, &mut outputs).ok()?;
+    let count = usize::from(declared.n_terms) * usize::from(declared.n_outputs);
     let count_len = match count {
         0..0x80 => 1,
         0x80..0x4000 => 2,
         _ => 3,
     };
-    Some(HEADER_LEN + reader.position() + head.multi_index_len + count_len)
+    Some(HEADER_LEN + reader.position() + multi_index_len + count_len)
 }
 
 /// The most image bytes [`surrogate_coefficient_offset`] needs: a header

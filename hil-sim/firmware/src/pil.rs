@@ -22,6 +22,15 @@ use fsw_core::link::{
 use fsw_core::nv::{NvLayout, RamStorage};
 use fsw_core::store::TableStore;
 
+/// The store over the table storage (opened at boot, by `boot`).
+static mut STORE: core::mem::MaybeUninit<Store> = core::mem::MaybeUninit::uninit();
+/// The frame being received, the reply, and the copy the log decodes:
+/// statics, not on the stack (whose budget is 8 KiB).
+static mut FRAME: [u8; MAX_FRAME_LEN] = [0; MAX_FRAME_LEN];
+static mut REPLY: [u8; MAX_FRAME_LEN] = [0; MAX_FRAME_LEN];
+static mut COPY: [u8; MAX_FRAME_LEN] = [0; MAX_FRAME_LEN];
+/// The store of the PIL firmware.
+type Store = TableStore<RamStorage<&'static mut [u8]>>;
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
 /// Page size of the table storage (a flash sector of the reference class).
@@ -156,20 +165,21 @@ fn log_reply(frame: &mut [u8]) {
     }
 }
 
-#[entry]
-fn main() -> ! {
-    paint_stack();
-    // SAFETY: taken once, here; no interrupts, one thread.
-    #[allow(static_mut_refs)]
-    let (workspace, nv): (&mut DecisionWorkspace, &mut [u8]) =
-        unsafe { (&mut WORKSPACE, &mut NV.0) };
-    // What a reset finds (nothing at power-on in the emulator).
-    let mut store = match TableStore::open(RamStorage::new(nv, NV_PAGE_LEN)) {
+/// Open the table storage into `place` (what a reset finds: nothing at
+/// power-on in the emulator); out of line, so that the opening's frame is
+/// not part of the main loop's.
+#[inline(never)]
+fn boot(
+    place: &'static mut core::mem::MaybeUninit<Store>,
+    nv: &'static mut [u8],
+) -> &'static mut Store {
+    match TableStore::open(RamStorage::new(nv, NV_PAGE_LEN)) {
         Ok((store, report)) => {
             let active = report
                 .iter()
                 .filter(|(_, outcome)| matches!(outcome, fsw_core::nv::Restored::Loaded { .. }))
                 .count();
+            let store = place.write(store);
             defmt::info!(
                 "boot: {=usize} tables restored from the table storage, stack {=u32} B",
                 active,
@@ -185,10 +195,45 @@ fn main() -> ! {
                 cortex_m::asm::bkpt();
             }
         }
+    }
+}
+
+/// One frame to the flight core; out of line (its frame is not the main
+/// loop's).
+#[inline(never)]
+fn serve(
+    store: &mut Store,
+    workspace: &mut DecisionWorkspace,
+    body: &mut [u8],
+    reply: &mut [u8],
+) -> Result<usize, FrameError> {
+    handle_frame(store, workspace, body, reply)
+}
+
+#[entry]
+fn main() -> ! {
+    paint_stack();
+    // SAFETY: taken once, here; no interrupts, one thread.
+    #[allow(static_mut_refs)]
+    let (workspace, nv, place, frame, reply, copy): (
+        &mut DecisionWorkspace,
+        &'static mut [u8],
+        &'static mut core::mem::MaybeUninit<Store>,
+        &mut [u8; MAX_FRAME_LEN],
+        &mut [u8; MAX_FRAME_LEN],
+        &mut [u8; MAX_FRAME_LEN],
+    ) = unsafe {
+        (
+            &mut WORKSPACE,
+            &mut NV.0,
+            &mut STORE,
+            &mut FRAME,
+            &mut REPLY,
+            &mut COPY,
+        )
     };
+    let store = boot(place, nv);
     let uart = Uart::uart0();
-    let mut frame = [0u8; MAX_FRAME_LEN];
-    let mut reply = [0u8; MAX_FRAME_LEN];
     let mut len = 0usize;
     let mut overflow = false;
     loop {
@@ -204,7 +249,7 @@ fn main() -> ! {
             continue;
         }
         let answer = if overflow {
-            encode_frame(&Telemetry::FrameRejected(FrameError::TooLong), &mut reply)
+            encode_frame(&Telemetry::FrameRejected(FrameError::TooLong), reply)
         } else if len == 0 {
             // An empty frame (a lone terminator): nothing to answer.
             continue;
@@ -214,15 +259,14 @@ fn main() -> ! {
                     if let Some(last) = body.last_mut() {
                         *last = 0;
                     }
-                    handle_frame(&mut store, workspace, body, &mut reply)
+                    serve(store, workspace, body, reply)
                 }
-                None => encode_frame(&Telemetry::FrameRejected(FrameError::TooLong), &mut reply),
+                None => encode_frame(&Telemetry::FrameRejected(FrameError::TooLong), reply),
             }
         };
         if let Ok(n) = answer {
             // Logged before it is sent, so that the log is complete when the
             // ground has the reply (decoding works in place: on a copy).
-            let mut copy = [0u8; MAX_FRAME_LEN];
             if let (Some(target), Some(source)) = (copy.get_mut(..n), reply.get(..n)) {
                 target.copy_from_slice(source);
                 log_reply(target);
