@@ -213,25 +213,12 @@ fn serve(
 #[entry]
 fn main() -> ! {
     paint_stack();
-    // SAFETY: taken once, here; no interrupts, one thread.
+    // SAFETY: each static taken once, here; no interrupts, one thread.
     #[allow(static_mut_refs)]
-    let (workspace, nv, place, frame, reply, copy): (
-        &mut DecisionWorkspace,
-        &'static mut [u8],
-        &'static mut core::mem::MaybeUninit<Store>,
-        &mut [u8; MAX_FRAME_LEN],
-        &mut [u8; MAX_FRAME_LEN],
-        &mut [u8; MAX_FRAME_LEN],
-    ) = unsafe {
-        (
-            &mut WORKSPACE,
-            &mut NV.0,
-            &mut STORE,
-            &mut FRAME,
-            &mut REPLY,
-            &mut COPY,
-        )
-    };
+    let (workspace, nv, place) = unsafe { (&mut WORKSPACE, &mut NV.0, &mut STORE) };
+    // SAFETY: as above.
+    #[allow(static_mut_refs)]
+    let (frame, reply, copy) = unsafe { (&mut FRAME, &mut REPLY, &mut COPY) };
     let store = boot(place, nv);
     let uart = Uart::uart0();
     let mut len = 0usize;
