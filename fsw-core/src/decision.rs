@@ -257,29 +257,25 @@ pub fn decide_with_tables(
     navigated: &[f32],
 ) -> Decision {
     let mut reasons = input_reasons(navigated);
+    let no_go = |mut reasons: Reasons, reason| {
+        reasons.insert(reason);
+        Decision {
+            point,
+            go: false,
+            reasons,
+            statistics: None,
+            margins: None,
+        }
+    };
     // Tables from the store were validated on upload; these were not.
     let valid = surrogate.check().is_ok()
         && TablePayload::validate(limits).is_ok()
         && TablePayload::validate(boundary).is_ok();
     if !valid {
-        reasons.insert(Reasons::INVALID_TABLE);
-        return Decision {
-            point,
-            go: false,
-            reasons,
-            statistics: None,
-            margins: None,
-        };
+        return no_go(reasons, Reasons::INVALID_TABLE);
     }
     let Ok(view) = SurrogateView::of_table(surrogate) else {
-        reasons.insert(Reasons::TABLE_MISMATCH);
-        return Decision {
-            point,
-            go: false,
-            reasons,
-            statistics: None,
-            margins: None,
-        };
+        return no_go(reasons, Reasons::TABLE_MISMATCH);
     };
     evaluate_decision(
         workspace,

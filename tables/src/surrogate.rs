@@ -827,16 +827,7 @@ pub const SURROGATE_HEAD_MAX_LEN: usize = HEADER_LEN
 pub fn decode_surrogate_in_place(
     image: &[u8],
 ) -> Result<(TableHeader, SurrogateParts<'_>), TableError> {
-    let header = crate::image::decode_header(image)?;
-    if header.kind != TableKind::Surrogate {
-        return Err(TableError::WrongKind {
-            expected: TableKind::Surrogate,
-            found: header.kind,
-        });
-    }
-    let payload = image
-        .get(HEADER_LEN..image.len() - TRAILER_LEN)
-        .ok_or(TableError::PayloadMalformed)?;
+    let (header, payload) = surrogate_payload(crate::image::decode_header(image)?, image)?;
     <SurrogateTable<f32> as TablePayload>::check_declared_dimensions(payload)?;
     let parts = SurrogateParts::parse(payload)?;
     parts.check()?;
@@ -853,7 +844,16 @@ pub fn decode_surrogate_in_place(
 pub fn read_surrogate_in_place(
     image: &[u8],
 ) -> Result<(TableHeader, SurrogateParts<'_>), TableError> {
-    let header = crate::image::read_header(image)?;
+    let (header, payload) = surrogate_payload(crate::image::read_header(image)?, image)?;
+    Ok((header, SurrogateParts::parse(payload)?))
+}
+
+/// The payload of `image`, whose framing gave `header`, if it is a
+/// surrogate's.
+fn surrogate_payload(
+    header: TableHeader,
+    image: &[u8],
+) -> Result<(TableHeader, &[u8]), TableError> {
     if header.kind != TableKind::Surrogate {
         return Err(TableError::WrongKind {
             expected: TableKind::Surrogate,
@@ -863,5 +863,5 @@ pub fn read_surrogate_in_place(
     let payload = image
         .get(HEADER_LEN..image.len() - TRAILER_LEN)
         .ok_or(TableError::PayloadMalformed)?;
-    Ok((header, SurrogateParts::parse(payload)?))
+    Ok((header, payload))
 }
