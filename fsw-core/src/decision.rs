@@ -256,7 +256,7 @@ pub fn decide_with_tables(
     boundary: &SettleBoundaryTable,
     navigated: &[f32],
 ) -> Decision {
-    let mut reasons = input_reasons(navigated);
+    let reasons = input_reasons(navigated);
     let no_go = |mut reasons: Reasons, reason| {
         reasons.insert(reason);
         Decision {
