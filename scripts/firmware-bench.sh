@@ -23,7 +23,7 @@ budget() {
         *eigenvalue*) echo "—" ;;
         *deployment*) echo "≤ 1 M" ;;
         *braking*) echo "≤ 2 M" ;;
-        *load_active*) echo "≤ 1 M" ;;
+        *"load at boot"*) echo "≤ 1 M" ;;
         *) echo "" ;;
     esac
 }
