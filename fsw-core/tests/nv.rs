@@ -403,3 +403,35 @@ proptest::proptest! {
         }
     }
 }
+
+/// An upload in chunks of any size (the head held back until the
+/// coefficients' offset is known, then the rest written where it belongs,
+/// whichever chunk crosses the head's end): the stored table is the image,
+/// read in place, its coefficients aligned.
+#[test]
+fn uploads_in_chunks_of_any_size_store_the_image_exactly() {
+    let mut rng = SplitMix64::new(99);
+    let table = to_f32(&random_surrogate(&mut rng, 6, 8, 4, &[Measure::Uniform]));
+    let image = image(&table, 0);
+    assert!(image.len() > 3 * tables::SURROGATE_HEAD_MAX_LEN);
+    for chunk_len in [1usize, 7, 97, 200, 255, 256] {
+        let mut store = test_support::store();
+        store.begin(SURROGATE_0, image.len() as u32).unwrap();
+        for (n, chunk) in image.chunks(chunk_len).enumerate() {
+            store.chunk((n * chunk_len) as u32, chunk).unwrap();
+        }
+        store.commit().unwrap();
+        store.activate(SURROGATE_0).unwrap();
+        assert_eq!(
+            test_support::dump_all(&store, SURROGATE_0).unwrap(),
+            image,
+            "chunks of {chunk_len}"
+        );
+        let active = store.active_surrogate(DecisionPoint::Deployment).unwrap();
+        assert_eq!(
+            active.coefficients,
+            &table.coefficients[..],
+            "chunks of {chunk_len}"
+        );
+    }
+}
