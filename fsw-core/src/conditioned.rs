@@ -29,14 +29,16 @@
 //! cancel to a negative variance in f32.
 //!
 //! **Samples** (the settle check) go through the conditioned expansion for
-//! the two outputs the check reads, each term's basis product formed once,
-//! from its parent's product and one basis value.
+//! the two outputs the check reads, [`SAMPLE_LANES`] samples at a time, each
+//! term's basis product formed once per sample, from its parent's product
+//! and one basis value. The lanes are independent: each sample's sums are
+//! the same operations in the same order as for a sample alone.
 //!
 //! Cost: the conditioning is one hash lookup per table term, the moments
 //! O(terms × degree × inputs), a sample O(conditioned terms).
 
 use crate::chebyshev::fill_basis;
-use crate::measure::{Marginal, chebyshev_moments_prefix};
+use crate::measure::{Marginal, QuantileTable, chebyshev_moments_prefix};
 use crate::surrogate::SurrogateView;
 use tables::Measure;
 use tables::capacity::{MAX_DEGREE, MAX_INPUTS};
@@ -61,8 +63,12 @@ const HASH_SLOTS: usize = 2 * MAX_CONDITIONED_TERMS;
 const BASIS_ROW: usize = MAX_DEGREE + 1;
 /// The products (one per term), then a basis row per uncertain input, then
 /// the constant 1 in the last slot (a power of two, so that a masked index
-/// needs no bounds check).
+/// needs no bounds check); each slot holds one value per sample lane.
 const VALUES_LEN: usize = 1024;
+/// Samples evaluated together (one value of each slot per lane).
+pub const SAMPLE_LANES: usize = 4;
+/// Bytes of one slot of `values` (its lanes).
+const SLOT_BYTES: u32 = (4 * SAMPLE_LANES) as u32;
 const BASIS_BASE: usize = MAX_CONDITIONED_TERMS;
 const ONE_SLOT: usize = VALUES_LEN - 1;
 const VALUES_MASK: usize = VALUES_LEN - 1;
@@ -141,19 +147,6 @@ fn hash_slot(key: u128) -> usize {
     (folded.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 54) as usize & (HASH_SLOTS - 1)
 }
 
-/// One term as a sample evaluates it: its product is the product of
-/// `values[parent]` (the parent term's product) and `values[slot]` (a basis
-/// value), weighted by the touchdown speed's and impact angle's
-/// coefficients.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C)]
-struct SampleTerm {
-    speed: f32,
-    angle: f32,
-    parent: u16,
-    slot: u16,
-}
-
 /// Working memory of a decision: the conditioned expansion and its
 /// scratch. It lives with the caller (one static on board) so that a
 /// decision needs only a small stack.
@@ -165,25 +158,24 @@ pub struct DecisionWorkspace {
     measures: [Measure; MAX_INPUTS],
     keys: [u128; MAX_CONDITIONED_TERMS],
     coefficients: [[f32; DECISION_OUTPUTS]; MAX_CONDITIONED_TERMS],
-    /// Per term, what a sample needs, contiguous.
-    plan: [SampleTerm; MAX_CONDITIONED_TERMS],
+    /// Per term, what a sample needs, contiguous: the references of its
+    /// parent's product and of its basis value in `values`
+    /// (`plan_base` + [`SLOT_BYTES`] × slot), then the touchdown speed's
+    /// and impact angle's coefficients (bits). On the Cortex-M4F
+    /// `plan_base` is the address of `values`, so that the kernel reads
+    /// through the references; elsewhere it is 0.
+    plan: [[u32; 4]; MAX_CONDITIONED_TERMS],
+    plan_base: u32,
+    /// Terms up to the last parent: a sample needs only their products.
+    parents_end: usize,
     /// Term index + 1 per hash slot (0: empty).
     index: [u16; HASH_SLOTS],
-    values: [f32; VALUES_LEN],
+    values: [[f32; SAMPLE_LANES]; VALUES_LEN],
     /// The Cholesky factor of a 1-D Gram matrix (2.2 KB: here rather than
     /// on the decision's stack).
     factor: [f32; TRIANGLE_LEN],
-    /// The Cortex-M4F kernel's form of `plan`: per term, the addresses of
-    /// its parent's product and basis value in `values`, and the speed and
-    /// angle coefficients' bits; the address of `values` they were built
-    /// for (rebuilt when the workspace has moved), and whether the pairs
-    /// may run (no even term the child of the term before it).
-    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-    kernel_plan: [[u32; 4]; MAX_CONDITIONED_TERMS],
-    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-    kernel_for: u32,
-    #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-    pairable: bool,
+    /// The settle check's sample maps, tabulated for its run.
+    pub(crate) quantiles: QuantileTable,
 }
 
 impl Default for DecisionWorkspace {
@@ -202,21 +194,13 @@ impl DecisionWorkspace {
             measures: [Measure::Uniform; MAX_INPUTS],
             keys: [0; MAX_CONDITIONED_TERMS],
             coefficients: [[0.0; DECISION_OUTPUTS]; MAX_CONDITIONED_TERMS],
-            plan: [SampleTerm {
-                parent: 0,
-                slot: 0,
-                speed: 0.0,
-                angle: 0.0,
-            }; MAX_CONDITIONED_TERMS],
+            plan: [[0; 4]; MAX_CONDITIONED_TERMS],
+            plan_base: 0,
+            parents_end: 0,
             index: [0; HASH_SLOTS],
-            values: [0.0; VALUES_LEN],
+            values: [[0.0; SAMPLE_LANES]; VALUES_LEN],
             factor: [0.0; TRIANGLE_LEN],
-            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-            kernel_plan: [[0; 4]; MAX_CONDITIONED_TERMS],
-            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-            kernel_for: 0,
-            #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-            pairable: false,
+            quantiles: QuantileTable::new(),
         }
     }
 
@@ -365,8 +349,10 @@ impl DecisionWorkspace {
         let mut term = 0;
         while term < self.terms {
             let key = self.keys.get(term).copied().unwrap_or(0);
-            for position in 0..self.n_uncertain {
-                if key_degree(key, position) > 0 {
+            let degrees = key.to_be_bytes();
+            let degrees = degrees.get(KEY_FIRST_INPUT_BYTE..).unwrap_or(&[]);
+            for (position, &degree) in degrees.iter().enumerate().take(self.n_uncertain) {
+                if degree > 0 {
                     self.insert(key - unit_key(position))?;
                 }
             }
@@ -408,16 +394,17 @@ impl DecisionWorkspace {
     /// Each term's parent (its last non-zero degree set to zero) and the
     /// basis slot of the dropped factor.
     fn link_parents(&mut self) -> Result<(), ConditionError> {
+        let mut parents_end = 0usize;
         for term in 0..self.terms {
             let key = self.keys.get(term).copied().unwrap_or(0);
-            let last = (0..self.n_uncertain)
-                .rev()
-                .find(|&position| key_degree(key, position) > 0);
+            let mut bytes = key.to_be_bytes();
+            let last = bytes
+                .get(KEY_FIRST_INPUT_BYTE..KEY_FIRST_INPUT_BYTE + self.n_uncertain)
+                .and_then(|degrees| degrees.iter().rposition(|&degree| degree > 0));
             let (parent, slot) = match last {
                 None => (ONE_SLOT, ONE_SLOT),
                 Some(position) => {
                     let degree = key_degree(key, position);
-                    let mut bytes = key.to_be_bytes();
                     let [high, low] = (u16::from_be_bytes([bytes[0], bytes[1]])
                         - u16::try_from(degree).unwrap_or(0))
                     .to_be_bytes();
@@ -437,64 +424,67 @@ impl DecisionWorkspace {
                 .get(term)
                 .copied()
                 .unwrap_or([f32::NAN; DECISION_OUTPUTS]);
+            if parent != ONE_SLOT {
+                parents_end = parents_end.max(parent + 1);
+            }
             if let Some(entry) = self.plan.get_mut(term) {
-                *entry = SampleTerm {
-                    parent: u16::try_from(parent).unwrap_or(0),
-                    slot: u16::try_from(slot).unwrap_or(0),
-                    speed,
-                    angle,
-                };
+                *entry = [
+                    slot_reference(0, parent),
+                    slot_reference(0, slot),
+                    speed.to_bits(),
+                    angle.to_bits(),
+                ];
             }
         }
-        #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-        {
-            self.pairable = self
-                .plan
-                .iter()
-                .enumerate()
-                .take(self.terms)
-                .all(|(t, entry)| t < 2 || t % 2 == 1 || usize::from(entry.parent) != t - 1);
-            self.build_kernel_plan();
-        }
+        self.plan_base = 0;
+        self.parents_end = parents_end;
         Ok(())
     }
 
-    /// The kernel's plan for today's address of `values`.
     #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-    fn build_kernel_plan(&mut self) {
-        // Exposed: the kernel reads through these addresses.
-        let base = self.values.as_ptr().expose_provenance() as u32;
-        for (target, entry) in self.kernel_plan.iter_mut().zip(&self.plan).take(self.terms) {
-            let parent = (usize::from(entry.parent) & VALUES_MASK) as u32;
-            let slot = (usize::from(entry.slot) & VALUES_MASK) as u32;
-            *target = [
-                base + 4 * parent,
-                base + 4 * slot,
-                entry.speed.to_bits(),
-                entry.angle.to_bits(),
-            ];
+    /// Re-base the plan's references on `base` (the kernel reads through
+    /// them: on the Cortex-M4F, the address of `values`).
+    fn rebase_plan(&mut self, base: u32) {
+        let old = self.plan_base;
+        for entry in self.plan.iter_mut().take(self.terms) {
+            let [parent, slot, _, _] = entry;
+            *parent = parent.wrapping_sub(old).wrapping_add(base);
+            *slot = slot.wrapping_sub(old).wrapping_add(base);
         }
-        self.kernel_for = base;
+        self.plan_base = base;
     }
 
-    /// Every term's product from the current basis rows, and the speed and
-    /// angle sums: the kernel on the Cortex-M4F, else the portable loop
-    /// (the same numbers).
-    fn sum(&mut self) -> (f32, f32) {
+    /// Every term's product from the current basis rows, in every lane, and
+    /// the speed and angle sums per lane: the kernel on the Cortex-M4F, else
+    /// the portable loop (the same numbers). The products are kept for
+    /// every term if `keep_products`, else at least for the parents.
+    fn sum(&mut self, keep_products: bool) -> ([f32; SAMPLE_LANES], [f32; SAMPLE_LANES]) {
+        if let Some(one) = self.values.get_mut(ONE_SLOT) {
+            *one = [1.0; SAMPLE_LANES];
+        }
+        let stored = if keep_products {
+            self.terms
+        } else {
+            self.parents_end
+        };
         #[cfg(all(target_arch = "arm", target_abi = "eabihf", target_os = "none"))]
-        if self.pairable && self.terms > 0 {
-            if self.kernel_for != self.values.as_ptr().addr() as u32 {
-                self.build_kernel_plan();
+        {
+            // Exposed: the kernel reads through these addresses.
+            let base = self.values.as_ptr().expose_provenance() as u32;
+            if self.plan_base != base {
+                self.rebase_plan(base);
             }
-            if let Some(one) = self.values.get_mut(ONE_SLOT) {
-                *one = 1.0;
-            }
-            let plan = self.kernel_plan.get(..self.terms).unwrap_or(&[]);
-            if let Some(sums) = crate::kernel::sample_sum_2(plan, &mut self.values) {
+            let plan = self.plan.get(..self.terms).unwrap_or(&[]);
+            if let Some(sums) = crate::kernel::sample_sum_lanes(plan, stored, &mut self.values) {
                 return sums;
             }
         }
-        sample_sum(self.plan.get(..self.terms).unwrap_or(&[]), &mut self.values)
+        sample_sum(
+            self.plan.get(..self.terms).unwrap_or(&[]),
+            stored,
+            self.plan_base,
+            &mut self.values,
+        )
     }
 
     /// Means and landing-position covariance (see the module docs).
@@ -519,14 +509,14 @@ impl DecisionWorkspace {
             let base = BASIS_BASE + position * BASIS_ROW;
             for (a, &mu) in moments_1d.iter().enumerate().take(p + 1) {
                 if let Some(value) = self.values.get_mut(base + a) {
-                    *value = mu;
+                    *value = [mu; SAMPLE_LANES];
                 }
             }
         }
         // Every term's product of its rows' entries (the sums are unused).
-        let _ = self.sum();
+        let _ = self.sum(true);
         let mut mean = [0.0f32; DECISION_OUTPUTS];
-        for (row, &g) in self
+        for (row, &[g, ..]) in self
             .coefficients
             .iter()
             .zip(self.values.iter())
@@ -574,9 +564,11 @@ impl DecisionWorkspace {
         let factor = &self.factor;
         let unit = unit_key(position);
         let mut fibre = [0usize; BASIS_ROW];
+        // The key's byte of this input (its degree), as a mask.
+        let degree_mask = unit.wrapping_sub(1u128 << 112).wrapping_mul(0xff);
         for term in 0..self.terms {
             let key = self.keys.get(term).copied().unwrap_or(0);
-            if key_degree(key, position) != 0 {
+            if key & degree_mask != 0 {
                 continue;
             }
             let mut len = 0usize;
@@ -629,10 +621,12 @@ impl DecisionWorkspace {
                 continue;
             }
             let (mut speed_slope, mut angle_slope) = (0.0f32, 0.0f32);
-            for (key, entry) in self.keys.iter().zip(&self.plan).take(self.terms) {
+            for (key, &[_, _, speed_bits, angle_bits]) in
+                self.keys.iter().zip(&self.plan).take(self.terms)
+            {
                 let n = key_degree(*key, position) as f32;
-                speed_slope += libm::fabsf(entry.speed) * n * n;
-                angle_slope += libm::fabsf(entry.angle) * n * n;
+                speed_slope += libm::fabsf(f32::from_bits(speed_bits)) * n * n;
+                angle_slope += libm::fabsf(f32::from_bits(angle_bits)) * n * n;
             }
             speed += error * speed_slope;
             angle += error * angle_slope;
@@ -644,14 +638,31 @@ impl DecisionWorkspace {
     /// The touchdown speed and impact angle at mapped uncertain inputs
     /// `t_uncertain` (one per uncertain input, in [−1, 1]).
     pub fn speed_and_angle(&mut self, t_uncertain: &[f32]) -> (f32, f32) {
+        let mut lanes = [[0.0f32; SAMPLE_LANES]; MAX_INPUTS];
+        for (lane, &t) in lanes.iter_mut().zip(t_uncertain) {
+            *lane = [t; SAMPLE_LANES];
+        }
+        let ([speed, ..], [angle, ..]) =
+            self.speed_and_angle_lanes(lanes.get(..t_uncertain.len()).unwrap_or(&[]));
+        (speed, angle)
+    }
+
+    /// The touchdown speeds and impact angles of [`SAMPLE_LANES`] samples
+    /// at once: `t_uncertain[position][lane]` is uncertain input
+    /// `position` of sample `lane` (mapped, in [−1, 1]). Each lane's
+    /// numbers are those of [`Self::speed_and_angle`] on that sample alone.
+    pub fn speed_and_angle_lanes(
+        &mut self,
+        t_uncertain: &[[f32; SAMPLE_LANES]],
+    ) -> ([f32; SAMPLE_LANES], [f32; SAMPLE_LANES]) {
         let p = self.max_degree;
-        for (position, &t) in t_uncertain.iter().enumerate().take(self.n_uncertain) {
+        for (position, t) in t_uncertain.iter().enumerate().take(self.n_uncertain) {
             let base = BASIS_BASE + position * BASIS_ROW;
             if let Some(row) = self.values.get_mut(base..=base + p) {
-                fill_basis(t, row);
+                fill_basis_lanes(*t, row);
             }
         }
-        self.sum()
+        self.sum(false)
     }
 
     /// The conditioned terms as (degrees per uncertain input, the decision
@@ -671,26 +682,73 @@ impl DecisionWorkspace {
     }
 }
 
-/// Σ_terms (c_speed, c_angle) · product over `plan`, forming each product
-/// from its parent's. Out of line, so that the plan and the values are
-/// pointers in registers (inlined into a caller with the workspace at a
-/// fixed address, the addressing took a third of the loop).
-#[inline(never)]
-fn sample_sum(plan: &[SampleTerm], values: &mut [f32; VALUES_LEN]) -> (f32, f32) {
-    if let Some(one) = values.get_mut(ONE_SLOT) {
-        *one = 1.0;
+/// The reference of slot `slot` of `values` for a plan based at `base`.
+fn slot_reference(base: u32, slot: usize) -> u32 {
+    base.wrapping_add(SLOT_BYTES.wrapping_mul((slot & VALUES_MASK) as u32))
+}
+
+/// `row[n] = T_n(t)` in every lane: [`fill_basis`]'s operations, lane by
+/// lane.
+fn fill_basis_lanes(t: [f32; SAMPLE_LANES], row: &mut [[f32; SAMPLE_LANES]]) {
+    let two_t = t.map(|t| t + t);
+    if let Some(first) = row.first_mut() {
+        *first = [1.0; SAMPLE_LANES];
     }
-    let (mut speed, mut angle) = (0.0f32, 0.0f32);
-    for (term, entry) in plan.iter().enumerate() {
-        let (parent, slot) = (usize::from(entry.parent), usize::from(entry.slot));
+    if let Some(second) = row.get_mut(1) {
+        *second = t;
+    }
+    let (mut previous, mut current) = ([1.0f32; SAMPLE_LANES], t);
+    for value in row.iter_mut().skip(2) {
+        let mut next = [0.0f32; SAMPLE_LANES];
+        for (((n, &two_t), &c), &p) in next.iter_mut().zip(&two_t).zip(&current).zip(&previous) {
+            *n = two_t * c - p;
+        }
+        previous = current;
+        current = next;
+        *value = next;
+    }
+}
+
+/// Σ_terms (c_speed, c_angle) · product over `plan` (based at `base`), in
+/// every lane, forming each product from its parent's (kept for the first
+/// `stored` terms). Out of line, so
+/// that the plan and the values are pointers in registers.
+#[inline(never)]
+fn sample_sum(
+    plan: &[[u32; 4]],
+    stored: usize,
+    base: u32,
+    values: &mut [[f32; SAMPLE_LANES]; VALUES_LEN],
+) -> ([f32; SAMPLE_LANES], [f32; SAMPLE_LANES]) {
+    let slot = |reference: u32| (reference.wrapping_sub(base) / SLOT_BYTES) as usize & VALUES_MASK;
+    let mut speed = [0.0f32; SAMPLE_LANES];
+    let mut angle = [0.0f32; SAMPLE_LANES];
+    for (term, &[parent, basis, speed_bits, angle_bits]) in plan.iter().enumerate() {
         // Masked indices into a power-of-two array: no bounds checks.
-        let product = values.get(parent & VALUES_MASK).copied().unwrap_or(0.0)
-            * values.get(slot & VALUES_MASK).copied().unwrap_or(0.0);
-        if let Some(value) = values.get_mut(term & VALUES_MASK) {
+        let parent = values
+            .get(slot(parent))
+            .copied()
+            .unwrap_or([0.0; SAMPLE_LANES]);
+        let basis = values
+            .get(slot(basis))
+            .copied()
+            .unwrap_or([0.0; SAMPLE_LANES]);
+        let mut product = [0.0f32; SAMPLE_LANES];
+        for ((p, &a), &b) in product.iter_mut().zip(&parent).zip(&basis) {
+            *p = a * b;
+        }
+        if term < stored
+            && let Some(value) = values.get_mut(term & VALUES_MASK)
+        {
             *value = product;
         }
-        speed += entry.speed * product;
-        angle += entry.angle * product;
+        let (c_speed, c_angle) = (f32::from_bits(speed_bits), f32::from_bits(angle_bits));
+        for (s, &p) in speed.iter_mut().zip(&product) {
+            *s += c_speed * p;
+        }
+        for (a, &p) in angle.iter_mut().zip(&product) {
+            *a += c_angle * p;
+        }
     }
     (speed, angle)
 }

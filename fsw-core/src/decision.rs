@@ -22,7 +22,7 @@
 //! probability): a value exactly on the limit is a GO.
 
 use crate::chebyshev::{derivative_bound, series};
-use crate::conditioned::{ConditionError, DecisionWorkspace};
+use crate::conditioned::{ConditionError, DecisionWorkspace, SAMPLE_LANES};
 use crate::math;
 use crate::measure::{Marginal, SampleMap};
 use crate::nv::Storage;
@@ -496,20 +496,13 @@ fn settle_fraction(
         + speed_map_error
         + boundary.error_bound_m_s
         + slope_bound * angle_error;
-    let mut state = [0u32; MAX_SOBOL_DIMENSIONS];
-    let mut t = [0.0f32; MAX_INPUTS];
-    let mut settled = 0u32;
     let samples = limits.sample_count;
-    for index in 0..u32::from(samples) {
-        if index > 0 {
-            sobol.advance(state.get_mut(..n_uncertain).unwrap_or(&mut []), index);
-        }
-        for ((value, &bits), map) in t.iter_mut().zip(&state).zip(&maps).take(n_uncertain) {
-            *value = map.apply(Sobol::unit_f32(bits));
-        }
-        let (speed, angle) = workspace.speed_and_angle(t.get(..n_uncertain).unwrap_or(&[]));
+    workspace
+        .quantiles
+        .build(maps.get(..n_uncertain).unwrap_or(&[]), samples);
+    let settles = |speed: f32, angle: f32| {
         if !(speed.is_finite() && angle.is_finite()) {
-            continue;
+            return false;
         }
         // The true angle lies within θ̂ ± e_θ (and in [0°, 90°]); all of
         // that interval must be inside the boundary's, else no settling is
@@ -518,16 +511,42 @@ fn settle_fraction(
             (angle - angle_error).max(0.0),
             (angle + angle_error).min(90.0),
         );
-        let inside = low >= lo && high <= hi;
-        if !inside {
-            continue;
+        if !(low >= lo && high <= hi) {
+            return false;
         }
         let v_max = series(
             &boundary.coefficients_m_s,
             (angle - lo - half_width) / half_width,
         );
-        if speed + margin <= v_max {
-            settled += 1;
+        speed + margin <= v_max
+    };
+    let mut state = [0u32; MAX_SOBOL_DIMENSIONS];
+    let mut t = [[0.0f32; SAMPLE_LANES]; MAX_INPUTS];
+    let mut settled = 0u32;
+    let mut index = 0u32;
+    while index < u32::from(samples) {
+        // The next (up to) SAMPLE_LANES points, one per lane; a short last
+        // batch repeats its last point in the lanes it does not count.
+        let lanes = (u32::from(samples) - index).min(SAMPLE_LANES as u32) as usize;
+        for lane in 0..SAMPLE_LANES {
+            if lane < lanes {
+                if index > 0 {
+                    sobol.advance(state.get_mut(..n_uncertain).unwrap_or(&mut []), index);
+                }
+                index += 1;
+            }
+            workspace.quantiles.apply_point(
+                maps.get(..n_uncertain).unwrap_or(&[]),
+                &state,
+                lane,
+                &mut t,
+            );
+        }
+        let (speeds, angles) = workspace.speed_and_angle_lanes(t.get(..n_uncertain).unwrap_or(&[]));
+        for (&speed, &angle) in speeds.iter().zip(&angles).take(lanes) {
+            if settles(speed, angle) {
+                settled += 1;
+            }
         }
     }
     let fraction = if samples == 0 {

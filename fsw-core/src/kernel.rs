@@ -152,89 +152,132 @@ pub(crate) fn planned_sum_8(
     true
 }
 
-/// The decision samples' sum: Σ_terms (c_speed, c_angle) · p_t, with
-/// p_t = *parent_t · *basis_t stored in `values[t]`. `plan[t]` is (parent
-/// product address, basis value address, c_speed bits, c_angle bits); the
-/// addresses inside `values` (a parent before its term and, for even
-/// `t ≥ 2`, not `t − 1`). `None` if the arrays do not fit together.
+/// One term of the four-lane sum: its addresses and coefficients, the four
+/// parents' products times the four basis values, the products stored
+/// when `$store` (one `vstm`), and the eight multiply-adds.
+macro_rules! lanes_term {
+    ($store:literal) => {
+        concat!(
+            "ldmia {plan}!, {{r4, r5}}\n",
+            "vldmia {plan}!, {{s0-s1}}\n",
+            "vldmia r4, {{s4-s7}}\n",
+            "vldmia r5, {{s8-s11}}\n",
+            "vmul.f32 s4, s4, s8\n",
+            "vmul.f32 s5, s5, s9\n",
+            "vmul.f32 s6, s6, s10\n",
+            "vmul.f32 s7, s7, s11\n",
+            $store,
+            "vmla.f32 s16, s0, s4\n",
+            "vmla.f32 s17, s0, s5\n",
+            "vmla.f32 s18, s0, s6\n",
+            "vmla.f32 s19, s0, s7\n",
+            "vmla.f32 s20, s1, s4\n",
+            "vmla.f32 s21, s1, s5\n",
+            "vmla.f32 s22, s1, s6\n",
+            "vmla.f32 s23, s1, s7\n",
+        )
+    };
+}
+
+/// The decision samples' sums, four samples (lanes) at once:
+/// Σ_terms (c_speed, c_angle) · p_t per lane, with p_t = *parent_t · *basis_t
+/// stored in `values[t]` (all four lanes) for the first `stored` terms
+/// (the later ones are nobody's parent). `plan[t]` is (parent product
+/// address, basis value address, c_speed bits, c_angle bits); the addresses
+/// of slots inside `values` (`DecisionWorkspace` builds every reference
+/// as the address of `values` plus 16 × a slot number below 1024, and
+/// re-bases them whenever `values` has moved), a parent's before its term
+/// and among the first `stored`. `None` if the plan is longer than the
+/// products' part of `values`.
 ///
-/// Two terms per loop turn, 9 instructions a term: both terms' addresses
-/// and coefficients by two `ldm`/`vldm` each, their factors loaded and
-/// multiplied, both products stored by one `vstm`, and four `vmla.f32`;
-/// the same operations, in the same order, as the portable loop.
+/// 17 instructions a term for the four samples (16 without the store):
+/// its two addresses by one `ldm`, its two coefficients by one `vldm`, the
+/// four parents' products and the four basis values by one `vldm` each,
+/// four `vmul.f32`, one `vstm` of the four products and eight `vmla.f32`;
+/// stored terms two, the others four to a loop turn. A term is stored
+/// before the next one's parent is read. Each lane is the portable loop's
+/// operations in the same order.
 #[allow(unsafe_code)]
-pub(crate) fn sample_sum_2(plan: &[[u32; 4]], values: &mut [f32; 1024]) -> Option<(f32, f32)> {
+pub(crate) fn sample_sum_lanes(
+    plan: &[[u32; 4]],
+    stored: usize,
+    values: &mut [[f32; 4]; 1024],
+) -> Option<([f32; 4], [f32; 4])> {
     let terms = plan.len();
     if terms == 0 || terms > 512 {
         return None;
     }
-    let base = values.as_ptr().addr() as u32;
-    let index = |address: u32| (address.wrapping_sub(base) / 4) as usize;
-    let mut sums = [0.0f32; 2];
-    let term = |t: usize, sums: &mut [f32; 2], values: &mut [f32; 1024]| {
-        let Some(&[parent, slot, speed, angle]) = plan.get(t) else {
-            return;
-        };
-        let product = values.get(index(parent)).copied().unwrap_or(f32::NAN)
-            * values.get(index(slot)).copied().unwrap_or(f32::NAN);
-        if let Some(target) = values.get_mut(t) {
-            *target = product;
-        }
-        sums[0] += f32::from_bits(speed) * product;
-        sums[1] += f32::from_bits(angle) * product;
-    };
-    term(0, &mut sums, values);
-    let pairs = (terms - 1) / 2;
-    if pairs > 0 {
-        let (Some(pair_plan), Some(pair_products)) = (plan.get(1..), values.get_mut(1..)) else {
-            return None;
-        };
-        // SAFETY: the loop reads 2 × `pairs` entries of `plan[1..]`
-        // (there are `terms − 1` ≥ 2 × `pairs`), writes 2 × `pairs` floats
-        // into `values[1..]` (fewer than 512 ≤ its length), reads one float
-        // at each address of an entry — inside `values` by the contract
-        // above, written before it is read — and loads and stores the two
-        // sums. The floating-point registers it uses are saved on the stack
-        // and restored; the core registers are declared.
-        unsafe {
-            core::arch::asm!(
-                "vpush {{s16-s27}}",
-                "vpush {{s0-s3}}",
-                "vldmia {sums}, {{s24-s25}}",
-                "2:",
-                "ldmia {plan}!, {{r4, r5}}",
-                "vldr s16, [r4]",
-                "vldr s18, [r5]",
-                "vldmia {plan}!, {{s0-s1}}",
-                "vmul.f32 s16, s16, s18",
-                "ldmia {plan}!, {{r4, r5}}",
-                "vldr s17, [r4]",
-                "vldr s19, [r5]",
-                "vldmia {plan}!, {{s2-s3}}",
-                "vmul.f32 s17, s17, s19",
-                "vstmia {prod}!, {{s16-s17}}",
-                "vmla.f32 s24, s0, s16",
-                "vmla.f32 s25, s1, s16",
-                "vmla.f32 s24, s2, s17",
-                "vmla.f32 s25, s3, s17",
-                "subs {n}, {n}, #1",
-                "bne 2b",
-                "vstmia {sums}, {{s24-s25}}",
-                "vpop {{s0-s3}}",
-                "vpop {{s16-s27}}",
-                plan = inout(reg) pair_plan.as_ptr() => _,
-                prod = inout(reg) pair_products.as_mut_ptr() => _,
-                n = inout(reg) pairs => _,
-                sums = in(reg) sums.as_mut_ptr(),
-                // The pair's addresses: r4 the parent's product, r5 the
-                // basis value (ldm fills the lower-numbered register first).
-                out("r4") _,
-                out("r5") _,
-            );
-        }
+    let stored = stored.min(terms);
+    let free = terms - stored;
+    // The eight sums, then the loop counts: stored pairs, a stored odd
+    // term (0 or 1), free terms one by one (free mod 4), free quadruples.
+    let mut io = [0u32; 12];
+    if let Some(counts) = io.get_mut(8..) {
+        counts.copy_from_slice(&[
+            (stored / 2) as u32,
+            (stored % 2) as u32,
+            (free % 4) as u32,
+            (free / 4) as u32,
+        ]);
     }
-    if (terms - 1) % 2 == 1 {
-        term(terms - 1, &mut sums, values);
+    // SAFETY: the loops read `stored` + `free` = `terms` entries of
+    // `plan`, and four floats at each address of an entry — a slot inside
+    // `values`, by the contract above; a parent's slot is written before it
+    // is read — write `stored` ≤ 512 slots at the start of `values`, and
+    // load and store the eight sums and read the four counts in `io`. The
+    // floating-point registers it uses are saved on the stack and
+    // restored; the core registers are declared.
+    unsafe {
+        core::arch::asm!(
+            "vpush {{s16-s23}}",
+            "vpush {{s0-s11}}",
+            "vldmia {io}, {{s16-s23}}",
+            "ldr {n}, [{io}, #36]",
+            "cmp {n}, #0",
+            "beq 1f",
+            lanes_term!("vstmia {prod}!, {{s4-s7}}\n"),
+            "1:",
+            "ldr {n}, [{io}, #32]",
+            "cmp {n}, #0",
+            "beq 3f",
+            "2:",
+            lanes_term!("vstmia {prod}!, {{s4-s7}}\n"),
+            lanes_term!("vstmia {prod}!, {{s4-s7}}\n"),
+            "subs {n}, {n}, #1",
+            "bne 2b",
+            "3:",
+            "ldr {n}, [{io}, #40]",
+            "cmp {n}, #0",
+            "beq 5f",
+            "4:",
+            lanes_term!(""),
+            "subs {n}, {n}, #1",
+            "bne 4b",
+            "5:",
+            "ldr {n}, [{io}, #44]",
+            "cmp {n}, #0",
+            "beq 7f",
+            "6:",
+            lanes_term!(""),
+            lanes_term!(""),
+            lanes_term!(""),
+            lanes_term!(""),
+            "subs {n}, {n}, #1",
+            "bne 6b",
+            "7:",
+            "vstmia {io}, {{s16-s23}}",
+            "vpop {{s0-s11}}",
+            "vpop {{s16-s23}}",
+            plan = inout(reg) plan.as_ptr() => _,
+            prod = inout(reg) values.as_mut_ptr() => _,
+            n = out(reg) _,
+            io = in(reg) io.as_mut_ptr(),
+            // An entry's addresses: r4 the parent's products, r5 the basis
+            // values (ldm fills the lower-numbered register first).
+            out("r4") _,
+            out("r5") _,
+        );
     }
-    Some((sums[0], sums[1]))
+    let [s0, s1, s2, s3, a0, a1, a2, a3, ..] = io.map(f32::from_bits);
+    Some(([s0, s1, s2, s3], [a0, a1, a2, a3]))
 }

@@ -5,6 +5,7 @@
 use crate::chebyshev::fill_basis;
 use crate::real::Real;
 use tables::Measure;
+use tables::capacity::MAX_INPUTS;
 
 /// Number of Gauss–Legendre nodes used for the truncated-Gaussian moments.
 /// The integrand T_n(t)·exp(−k²t²/2) with n ≤ 2·MAX_DEGREE = 64 and
@@ -359,6 +360,175 @@ impl SampleMap {
     }
 }
 
+/// Entries of a [`QuantileTable`] (4 KB): one measure's map at every
+/// point of a 1,024-sample sequence.
+pub const QUANTILE_TABLE_LEN: usize = 1024;
+
+/// The sample maps tabulated at the points a quasi-Monte Carlo run visits.
+///
+/// The first 2^m points of the Sobol' sequence have, in every dimension,
+/// coordinates i · 2^(32−m), i < 2^m (each a permutation of them), so each
+/// uncertain input's mapped value is one of 2^m numbers: a run of n ≤ 2^m
+/// samples in d dimensions needs at most 2^m maps per distinct measure
+/// instead of n · d. An entry is [`SampleMap::apply`] of the same
+/// coordinate, so a lookup returns the same bits as the map; a coordinate
+/// off the grid, or an input whose measure found no room (or is uniform,
+/// cheaper to map than to look up), is mapped directly.
+#[derive(Debug, Clone)]
+pub struct QuantileTable {
+    values: [f32; QUANTILE_TABLE_LEN],
+    /// Start of each uncertain input's 2^m entries ([`NOT_TABULATED`]: none).
+    offsets: [u16; MAX_INPUTS],
+    /// m above: a coordinate's entry is `bits >> (32 − m)`.
+    index_shift: u32,
+    /// The bits below the grid, zero on it.
+    off_grid_mask: u32,
+}
+
+/// An input without entries in the table.
+const NOT_TABULATED: u16 = u16::MAX;
+
+impl Default for QuantileTable {
+    fn default() -> Self {
+        QuantileTable::new()
+    }
+}
+
+impl QuantileTable {
+    /// An empty table (every input mapped directly).
+    pub const fn new() -> QuantileTable {
+        QuantileTable {
+            values: [0.0; QUANTILE_TABLE_LEN],
+            offsets: [NOT_TABULATED; MAX_INPUTS],
+            index_shift: 32,
+            off_grid_mask: u32::MAX,
+        }
+    }
+
+    /// Tabulate `maps` (one per uncertain input) for a run of `samples`
+    /// points: inputs with equal measures share their entries, and inputs
+    /// beyond the table's room stay direct.
+    pub fn build(&mut self, maps: &[SampleMap], samples: u16) {
+        self.offsets = [NOT_TABULATED; MAX_INPUTS];
+        // m = ⌈log2 samples⌉ (at least 1, at most 16).
+        let grid_bits = (16 - samples.saturating_sub(1).leading_zeros()).max(1);
+        let len = 1usize << grid_bits;
+        self.index_shift = 32 - grid_bits;
+        self.off_grid_mask = 1u32
+            .checked_shl(self.index_shift)
+            .unwrap_or(0)
+            .wrapping_sub(1);
+        let mut used = 0usize;
+        for position in 0..maps.len().min(MAX_INPUTS) {
+            let Some(map) = maps.get(position) else {
+                break;
+            };
+            if map.measure == Measure::Uniform {
+                continue;
+            }
+            let shared = (0..position).find(|&earlier| {
+                maps.get(earlier).map(|m| m.measure) == Some(map.measure)
+                    && self
+                        .offsets
+                        .get(earlier)
+                        .is_some_and(|&o| o != NOT_TABULATED)
+            });
+            let offset = match shared.and_then(|earlier| self.offsets.get(earlier).copied()) {
+                Some(offset) => offset,
+                None => {
+                    let Some(entries) = self.values.get_mut(used..used + len) else {
+                        continue;
+                    };
+                    // The truncated Gaussian's map is odd about u = 1/2 in
+                    // its operations too (it maps min(u, 1 − u) and sets
+                    // the sign; 1 − i/2^m is exact): the upper half is the
+                    // lower half negated, bit for bit.
+                    let mirrored = matches!(map.measure, Measure::TruncatedGaussian { .. });
+                    let half = len / 2;
+                    for i in 0..len {
+                        let value = match i.checked_sub(half + 1) {
+                            Some(_) if mirrored => {
+                                -entries.get(len - i).copied().unwrap_or(f32::NAN)
+                            }
+                            _ => {
+                                let bits = (i as u32) << self.index_shift;
+                                map.apply(crate::sobol::Sobol::unit_f32(bits))
+                            }
+                        };
+                        if let Some(entry) = entries.get_mut(i) {
+                            *entry = value;
+                        }
+                    }
+                    let offset = u16::try_from(used).unwrap_or(NOT_TABULATED);
+                    used += len;
+                    offset
+                }
+            };
+            if let Some(slot) = self.offsets.get_mut(position) {
+                *slot = offset;
+            }
+        }
+    }
+
+    /// Uncertain input `position`'s mapped value at Sobol' coordinate
+    /// `bits`: [`SampleMap::apply`] of [`crate::sobol::Sobol::unit_f32`]
+    /// of it, looked up where tabulated.
+    #[inline]
+    pub fn apply(&self, position: usize, map: &SampleMap, bits: u32) -> f32 {
+        let offset = self.offsets.get(position).copied().unwrap_or(NOT_TABULATED);
+        if offset != NOT_TABULATED && bits & self.off_grid_mask == 0 {
+            // The shift is below 32 once built (and the offset unused
+            // before): the entry is inside the table.
+            let entry = usize::from(offset) + (bits >> (self.index_shift & 31)) as usize;
+            if let Some(&value) = self.values.get(entry) {
+                return value;
+            }
+        }
+        map_directly(map, bits)
+    }
+
+    /// One point's mapped values, all uncertain inputs at once:
+    /// `out[position][lane]` = [`Self::apply`]`(position, maps[position],
+    /// bits[position])`.
+    #[inline]
+    pub fn apply_point<const LANES: usize>(
+        &self,
+        maps: &[SampleMap],
+        bits: &[u32],
+        lane: usize,
+        out: &mut [[f32; LANES]],
+    ) {
+        let shift = self.index_shift & 31;
+        for (((&offset, map), &bits), values) in
+            self.offsets.iter().zip(maps).zip(bits).zip(out.iter_mut())
+        {
+            let entry = usize::from(offset) + (bits >> shift) as usize;
+            let tabulated = offset != NOT_TABULATED && bits & self.off_grid_mask == 0;
+            let value = match self.values.get(entry) {
+                Some(&value) if tabulated => value,
+                _ => map_directly(map, bits),
+            };
+            if let Some(slot) = values.get_mut(lane) {
+                *slot = value;
+            }
+        }
+    }
+
+    /// Whether uncertain input `position` has entries.
+    pub fn is_tabulated(&self, position: usize) -> bool {
+        self.offsets
+            .get(position)
+            .is_some_and(|&offset| offset != NOT_TABULATED)
+    }
+}
+
+/// [`SampleMap::apply`] at a Sobol' coordinate, out of line (the rare
+/// path of [`QuantileTable::apply`], and the uniform map's).
+#[inline(never)]
+fn map_directly(map: &SampleMap, bits: u32) -> f32 {
+    map.apply(crate::sobol::Sobol::unit_f32(bits))
+}
+
 /// Φ⁻¹(p) for p ∈ (0, 1): Wichura (1988), AS 241 PPND7.
 #[allow(clippy::excessive_precision)]
 fn normal_quantile_ppnd7(p: f32, sqrt: fn(f32) -> f32, ln: fn(f32) -> f32) -> f32 {
@@ -590,5 +760,67 @@ mod tests {
                 "p = {p:e}: {fast} against {exact}"
             );
         }
+    }
+
+    #[test]
+    fn a_tabulated_map_is_the_map_bit_for_bit() {
+        let gaussian = Measure::TruncatedGaussian { k_sigma: 3.0 };
+        let narrow = Measure::TruncatedGaussian { k_sigma: 1.0 };
+        for samples in [64u16, 100, 256, 512, 1000, 1024] {
+            let maps = [
+                SampleMap::new(gaussian),
+                SampleMap::new(Measure::Uniform),
+                SampleMap::new(Measure::Arcsine),
+                SampleMap::new(gaussian),
+                SampleMap::new(narrow),
+            ];
+            let mut table = QuantileTable::new();
+            table.build(&maps, samples);
+            let grid_bits = 32 - u32::from(samples - 1).leading_zeros();
+            let len = 1u32 << grid_bits;
+            // Uniform stays direct; the rest is tabulated while it fits
+            // (the shared Gaussian once).
+            assert!(!table.is_tabulated(1));
+            assert!(table.is_tabulated(0) && table.is_tabulated(3));
+            assert_eq!(
+                table.is_tabulated(2),
+                2 * len as usize <= QUANTILE_TABLE_LEN
+            );
+            assert_eq!(
+                table.is_tabulated(4),
+                3 * len as usize <= QUANTILE_TABLE_LEN
+            );
+            for (position, map) in maps.iter().enumerate() {
+                for i in 0..len {
+                    let bits = i << (32 - grid_bits);
+                    let direct = map.apply(crate::sobol::Sobol::unit_f32(bits));
+                    assert_eq!(
+                        table.apply(position, map, bits).to_bits(),
+                        direct.to_bits(),
+                        "{samples} samples, input {position}, point {i}"
+                    );
+                    let mut point = [[0.0f32; 2]; 5];
+                    let all_bits = [bits; 5];
+                    table.apply_point(&maps, &all_bits, 1, &mut point);
+                    assert_eq!(point[position][1].to_bits(), direct.to_bits());
+                    // Off the grid: mapped directly.
+                    let off = bits | 1;
+                    let direct = map.apply(crate::sobol::Sobol::unit_f32(off));
+                    assert_eq!(table.apply(position, map, off).to_bits(), direct.to_bits());
+                }
+            }
+        }
+        // More points than the table holds: every input direct, the same
+        // numbers.
+        let maps = [SampleMap::new(gaussian)];
+        let mut table = QuantileTable::new();
+        table.build(&maps, 4096);
+        assert!(!table.is_tabulated(0));
+        assert_eq!(
+            table.apply(0, &maps[0], 0x1234_5000).to_bits(),
+            maps[0]
+                .apply(crate::sobol::Sobol::unit_f32(0x1234_5000))
+                .to_bits()
+        );
     }
 }

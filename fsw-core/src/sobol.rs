@@ -37,6 +37,28 @@ const JOE_KUO: [(u32, u32, [u32; 5]); MAX_SOBOL_DIMENSIONS - 1] = [
 /// at compile time (1.5 KB of read-only data).
 static DIRECTIONS: [[u32; BITS]; MAX_SOBOL_DIMENSIONS] = direction_numbers();
 
+/// The same numbers by bit, then dimension: one step of the sequence reads
+/// one row.
+static DIRECTIONS_BY_BIT: [[u32; MAX_SOBOL_DIMENSIONS]; BITS] = transposed(direction_numbers());
+
+/// `directions` by bit, then dimension (at compile time only, see below).
+#[allow(clippy::indexing_slicing)]
+const fn transposed(
+    directions: [[u32; BITS]; MAX_SOBOL_DIMENSIONS],
+) -> [[u32; MAX_SOBOL_DIMENSIONS]; BITS] {
+    let mut by_bit = [[0u32; MAX_SOBOL_DIMENSIONS]; BITS];
+    let mut dim = 0;
+    while dim < MAX_SOBOL_DIMENSIONS {
+        let mut b = 0;
+        while b < BITS {
+            by_bit[b][dim] = directions[dim][b];
+            b += 1;
+        }
+        dim += 1;
+    }
+    by_bit
+}
+
 /// The direction numbers from the primitive polynomials and initial values
 /// by Bratley & Fox's recurrence. Only ever evaluated at compile time (it
 /// initialises a `static`), so an out-of-range index here is a build error,
@@ -112,10 +134,13 @@ impl Sobol {
     /// x(n) = x(n − 1) ⊕ V[trailing zeros of n]. The sequential sampler
     /// of the decisions (4 instructions a coordinate instead of a loop
     /// over the index's bits); `state` starts at point 0, all zeros.
+    #[inline]
     pub fn advance(&self, state: &mut [u32], index: u32) {
         let bit = index.trailing_zeros() as usize;
-        for (x, directions) in state.iter_mut().zip(DIRECTIONS.iter()) {
-            *x ^= directions.get(bit).copied().unwrap_or(0);
+        if let Some(row) = DIRECTIONS_BY_BIT.get(bit) {
+            for (x, &direction) in state.iter_mut().zip(row) {
+                *x ^= direction;
+            }
         }
     }
 
@@ -245,5 +270,25 @@ mod tests {
         }
         // Never exactly 0 (an infinite quantile).
         assert!(Sobol::unit_f32(0) > 0.0);
+    }
+
+    #[test]
+    fn the_first_points_lie_on_the_dyadic_grid_of_their_count() {
+        // What the decision's tabulated sample maps rely on: the first 2^m
+        // points' coordinates are i · 2^(32−m), each i once.
+        let sobol = Sobol::new();
+        for grid_bits in [6u32, 8, 10] {
+            let n = 1u32 << grid_bits;
+            for dimension in 0..MAX_SOBOL_DIMENSIONS {
+                let mut seen = [false; 1024];
+                for index in 0..n {
+                    let bits = sobol.point_bits(index, dimension).unwrap();
+                    assert_eq!(bits & ((1 << (32 - grid_bits)) - 1), 0);
+                    let i = (bits >> (32 - grid_bits)) as usize;
+                    assert!(!seen[i], "dimension {dimension}: point {i} twice");
+                    seen[i] = true;
+                }
+            }
+        }
     }
 }

@@ -5,7 +5,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
-use fsw_core::conditioned::{ConditionError, DecisionWorkspace, MAX_CONDITIONED_TERMS};
+use fsw_core::conditioned::{
+    ConditionError, DecisionWorkspace, MAX_CONDITIONED_TERMS, SAMPLE_LANES,
+};
 use fsw_core::measure::Marginal;
 use fsw_core::moments::moments_with_marginals;
 use fsw_core::surrogate::SurrogateView;
@@ -241,6 +243,45 @@ fn samples_of_the_conditioned_surrogate_are_the_surrogate_s_values() {
         view.evaluate_unit(&all, &mut out).unwrap();
         assert!(f64::from((speed - out[3]).abs()) < 8.0 * 1.2e-7 * speed_scale);
         assert!(f64::from((angle - out[4]).abs()) < 8.0 * 1.2e-7 * angle_scale);
+    }
+}
+
+#[test]
+fn samples_in_lanes_are_each_sample_alone_bit_for_bit() {
+    let mut rng = SplitMix64::new(11);
+    let table = random_table(
+        &mut rng,
+        3,
+        4,
+        4,
+        &[
+            Measure::TruncatedGaussian { k_sigma: 2.0 },
+            Measure::Arcsine,
+        ],
+    );
+    let view = SurrogateView::of_table(&table).unwrap();
+    let mut workspace = Box::new(DecisionWorkspace::new());
+    workspace
+        .condition(
+            &view,
+            &marginals(&table, &[0.1, -0.7, 0.4]),
+            [0, 1, 2, 3, 4],
+        )
+        .unwrap();
+    for _ in 0..20 {
+        let mut lanes = [[0.0f32; SAMPLE_LANES]; 4];
+        for position in lanes.iter_mut() {
+            for value in position.iter_mut() {
+                *value = rng.range(-1.0, 1.0) as f32;
+            }
+        }
+        let (speeds, angles) = workspace.speed_and_angle_lanes(&lanes);
+        for lane in 0..SAMPLE_LANES {
+            let alone: [f32; 4] = core::array::from_fn(|position| lanes[position][lane]);
+            let (speed, angle) = workspace.speed_and_angle(&alone);
+            assert_eq!(speed.to_bits(), speeds[lane].to_bits(), "lane {lane}");
+            assert_eq!(angle.to_bits(), angles[lane].to_bits(), "lane {lane}");
+        }
     }
 }
 

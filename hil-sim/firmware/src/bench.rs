@@ -37,6 +37,8 @@ static mut LOAD_NV: Nv = Nv([0; NV_LEN]);
 static mut PLAN: fsw_core::EvaluationPlan<f32> = fsw_core::EvaluationPlan::new();
 /// The decisions' working memory.
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
+/// The sample maps tabulated, as a decision does (its own copy).
+static mut QUANTILES: fsw_core::measure::QuantileTable = fsw_core::measure::QuantileTable::new();
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
@@ -99,12 +101,21 @@ fn main() -> ! {
 
     // SAFETY: taken once, here; no interrupts, one thread.
     #[allow(static_mut_refs)]
-    let (nv, load_nv, workspace, plan): (
+    let (nv, load_nv, workspace, plan, table): (
         &mut [u8],
         &mut [u8],
         &mut DecisionWorkspace,
         &mut fsw_core::EvaluationPlan<f32>,
-    ) = unsafe { (&mut NV.0, &mut LOAD_NV.0, &mut WORKSPACE, &mut PLAN) };
+        &mut fsw_core::measure::QuantileTable,
+    ) = unsafe {
+        (
+            &mut NV.0,
+            &mut LOAD_NV.0,
+            &mut WORKSPACE,
+            &mut PLAN,
+            &mut QUANTILES,
+        )
+    };
     let mut failures = 0u32;
     let Ok((mut store, _)) = TableStore::open(RamStorage::new(nv, REFERENCE_PAGE_LEN)) else {
         hprintln!("the table storage does not open");
@@ -304,11 +315,25 @@ fn main() -> ! {
                     core::hint::black_box(&t);
                 }
             });
+            // The same maps tabulated for a 1,024-sample run (what the
+            // decision does), then looked up at the run's points.
+            let t_tabulate = measure(|| table.build(core::hint::black_box(&maps), 1024));
+            let t_lookups = measure(|| {
+                for index in 0..256u32 {
+                    let bits = index << 22;
+                    for (position, (value, map)) in t.iter_mut().zip(&maps).enumerate() {
+                        *value = table.apply(position, map, core::hint::black_box(bits));
+                    }
+                    core::hint::black_box(&t);
+                }
+            });
             let mut sum = 0.0f32;
+            let lanes = [[0.1f32, -0.4, 0.7, 0.95]; 6];
             let t_terms = measure(|| {
-                for _ in 0..256u32 {
-                    let (speed, angle) = workspace.speed_and_angle(core::hint::black_box(&t[..n]));
-                    sum += speed + angle;
+                for _ in 0..64u32 {
+                    let (speeds, angles) =
+                        workspace.speed_and_angle_lanes(core::hint::black_box(&lanes[..n]));
+                    sum += speeds[0] + angles[3];
                 }
             });
             core::hint::black_box(sum);
@@ -318,13 +343,23 @@ fn main() -> ! {
                 instructions(t_sobol) / 256
             );
             hprintln!(
-                "| one sample: {} truncated-Gaussian maps | {} |",
+                "| one sample: {} truncated-Gaussian maps, computed | {} |",
                 n,
                 instructions(t_maps) / 256
             );
             hprintln!(
-                "| one sample: speed and angle through the {} conditioned terms | {} |",
+                "| the maps tabulated for a 1,024-sample run, once per decision | {} |",
+                instructions(t_tabulate)
+            );
+            hprintln!(
+                "| one sample: {} maps looked up | {} |",
+                n,
+                instructions(t_lookups) / 256
+            );
+            hprintln!(
+                "| one sample: speed and angle through the {} conditioned terms, {} samples at a time | {} |",
                 workspace.n_terms(),
+                fsw_core::conditioned::SAMPLE_LANES,
                 instructions(t_terms) / 256
             );
         }
