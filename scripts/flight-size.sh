@@ -39,6 +39,9 @@ nv=$(cargo run -q -p fsw-core --bin size_probe --features size-probe | awk '/^nv
     printf "   %-28s %9d of %9d bytes  %s\n", "code and constants (flash)", flash, 1048576 - nv, (flash <= 1048576 - nv) ? "within" : "OVER"
     printf "   %-28s %9d of %9d bytes  %s\n", "table storage (flash)", nv, 1048576, (nv <= 1048576) ? "within" : "OVER"
     printf "   %-28s %9d of %9d bytes  %s\n", "static RAM", ram, 65536, (ram <= 65536) ? "within" : "OVER (by " ram - 65536 " bytes)"
+    # The store and the workspace start all zeros (.bss): an initialised
+    # one would also take its size in flash and be copied at every boot.
+    if (s[".data"] > 1024) { printf "   .data holds %d bytes: a static of the flight core is no longer zero-initialised\n", s[".data"]; exit 1 }
   }'
 echo
 echo "== largest flight-core symbols"

@@ -16,6 +16,15 @@
 //! the portable loop's `acc + c · p` does, and the terms are summed in the
 //! same order: the kernel's sums are the portable loop's bit for bit (the
 //! on-target checks compare them, and compare them with the host's).
+//!
+//! **Four samples.**
+//! The decision's quasi-Monte Carlo samples go through the conditioned
+//! expansion four at a time (one lane each): per term one `ldm` of its two
+//! slot addresses, one `vldm` of its two coefficients (speed, angle), one
+//! `vldm` each of the four parents' products and the four basis values,
+//! four products, one `vstm` of them when the term is a parent, and eight
+//! `vmla.f32`: 17 instructions a term for four samples. Each lane is the
+//! portable loop's operations in the same order, bit for bit.
 
 use tables::capacity::MAX_TERMS;
 

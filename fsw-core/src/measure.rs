@@ -376,8 +376,11 @@ pub const QUANTILE_TABLE_LEN: usize = 1024;
 /// cheaper to map than to look up), is mapped directly.
 #[derive(Debug, Clone)]
 pub struct QuantileTable {
-    values: [f32; QUANTILE_TABLE_LEN],
-    /// Start of each uncertain input's 2^m entries ([`NOT_TABULATED`]: none).
+    /// Entry 0 unused, so that an empty table is all zeros (a
+    /// workspace holding one stays in `.bss`, not in flash and `.data`).
+    values: [f32; QUANTILE_TABLE_LEN + 1],
+    /// Start of each uncertain input's 2^m entries in `values`, from 1
+    /// ([`NOT_TABULATED`]: none).
     offsets: [u16; MAX_INPUTS],
     /// m above: a coordinate's entry is `bits >> (32 − m)`.
     index_shift: u32,
@@ -386,7 +389,7 @@ pub struct QuantileTable {
 }
 
 /// An input without entries in the table.
-const NOT_TABULATED: u16 = u16::MAX;
+const NOT_TABULATED: u16 = 0;
 
 impl Default for QuantileTable {
     fn default() -> Self {
@@ -398,10 +401,10 @@ impl QuantileTable {
     /// An empty table (every input mapped directly).
     pub const fn new() -> QuantileTable {
         QuantileTable {
-            values: [0.0; QUANTILE_TABLE_LEN],
+            values: [0.0; QUANTILE_TABLE_LEN + 1],
             offsets: [NOT_TABULATED; MAX_INPUTS],
-            index_shift: 32,
-            off_grid_mask: u32::MAX,
+            index_shift: 0,
+            off_grid_mask: 0,
         }
     }
 
@@ -418,7 +421,7 @@ impl QuantileTable {
             .checked_shl(self.index_shift)
             .unwrap_or(0)
             .wrapping_sub(1);
-        let mut used = 0usize;
+        let mut used = 1usize;
         for position in 0..maps.len().min(MAX_INPUTS) {
             let Some(map) = maps.get(position) else {
                 break;

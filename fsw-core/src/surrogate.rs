@@ -143,7 +143,7 @@ impl<'a, S: Real> SurrogateView<'a, S> {
         }
         let terms = multi_indices.len() / d;
         if coefficients.len() != terms.saturating_mul(n_outputs)
-            || multi_indices.iter().any(|&n| usize::from(n) > max_degree)
+            || !degrees_at_most(multi_indices, max_degree)
         {
             return Err(EvalError::InconsistentSurrogate);
         }
@@ -636,6 +636,32 @@ fn planned_sum<S: Real, const M: usize>(
     }
 }
 
+/// Whether every byte of `degrees` is at most `max_degree` (below 128),
+/// four bytes a step: per byte, `(b | ((b & 0x7f) + 127 − max)) & 0x80` is
+/// set exactly when b > max (b ≥ 128 has the bit already; for b < 128 the
+/// sum reaches 128 exactly when b > max, and never carries into the next
+/// byte). A decision checks its surrogate's 6,435 degree bytes so, a
+/// quarter of the instructions of a byte-wise scan.
+fn degrees_at_most(degrees: &[u8], max_degree: usize) -> bool {
+    let Ok(max) = u8::try_from(max_degree) else {
+        return true;
+    };
+    if max >= 0x80 {
+        return degrees.iter().all(|&b| b <= max);
+    }
+    let add = u32::from_ne_bytes([0x7f - max; 4]);
+    let flagged = |word: u32| (word | ((word & 0x7f7f_7f7f) + add)) & 0x8080_8080;
+    let words = degrees.chunks_exact(4);
+    let tail_ok = words.remainder().iter().all(|&b| b <= max);
+    let mut any = 0u32;
+    for word in words {
+        // Always four bytes; anything else counts as over the degree.
+        let bytes: [u8; 4] = word.try_into().unwrap_or([0xff; 4]);
+        any |= flagged(u32::from_ne_bytes(bytes));
+    }
+    any == 0 && tail_ok
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
@@ -651,6 +677,37 @@ mod tests {
             hi,
             measure: Measure::Uniform,
             role: InputRole::Uncertain,
+        }
+    }
+
+    proptest::proptest! {
+        /// The four-bytes-a-step degree check says what a byte-wise scan
+        /// says, for every length (the tail) and every degree limit.
+        #[test]
+        fn the_word_wise_degree_check_is_the_byte_wise_one(
+            degrees in proptest::collection::vec(
+                proptest::prop_oneof![0u8..=20, proptest::num::u8::ANY], 0..40),
+            max_degree in 0usize..300,
+        ) {
+            let byte_wise = degrees.iter().all(|&b| usize::from(b) <= max_degree);
+            proptest::prop_assert_eq!(degrees_at_most(&degrees, max_degree), byte_wise);
+        }
+    }
+
+    #[test]
+    fn a_degree_over_the_stated_maximum_is_refused_in_any_position() {
+        let inputs = [spec(-1.0, 1.0), spec(-1.0, 1.0), spec(-1.0, 1.0)];
+        let mut indices = [0u8, 1, 2, 2, 2, 0, 1, 1, 1];
+        assert!(SurrogateView::new(&inputs, 1, 2, &indices, &[1.0; 3]).is_ok());
+        for position in 0..indices.len() {
+            let kept = indices[position];
+            indices[position] = 3;
+            assert_eq!(
+                SurrogateView::new(&inputs, 1, 2, &indices, &[1.0; 3]).err(),
+                Some(EvalError::InconsistentSurrogate),
+                "degree 3 at byte {position}"
+            );
+            indices[position] = kept;
         }
     }
 

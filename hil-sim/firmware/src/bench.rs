@@ -363,6 +363,51 @@ fn main() -> ! {
                 instructions(t_terms) / 256
             );
         }
+        // What a decision reads before it computes: its three tables from
+        // the store (headers checked, parsed or borrowed in place), and per
+        // sample the settle check's boundary (a Chebyshev series in the
+        // impact angle).
+        let t_tables = measure(|| {
+            let limits = store.active_limits(DecisionPoint::Braking);
+            let limits = core::hint::black_box(limits.as_ref().map(|l| &l.table));
+            let surrogate = limits
+                .and_then(|l| l.surrogate())
+                .and_then(|p| store.active_surrogate(p));
+            let view_ok = surrogate.as_ref().is_some_and(|s| s.view().is_ok());
+            let boundary = limits
+                .and_then(|l| l.settle_boundary())
+                .and_then(|m| store.active_settle_boundary(m));
+            core::hint::black_box((view_ok, boundary.is_some()));
+        });
+        hprintln!(
+            "| a decision's three tables read from the store | {} |",
+            instructions(t_tables)
+        );
+        let boundary = store
+            .active_limits(DecisionPoint::Braking)
+            .and_then(|l| l.table.settle_boundary())
+            .and_then(|m| store.active_settle_boundary(m));
+        if let Some(boundary) = boundary {
+            let coefficients = &boundary.table.coefficients_m_s;
+            let mut sum = 0.0f32;
+            let t_series = measure(|| {
+                for index in 0..256u32 {
+                    let x = (index as f32 + 0.5) / 128.0 - 1.0;
+                    sum += fsw_core::chebyshev::series(
+                        core::hint::black_box(coefficients.as_slice()),
+                        x,
+                    );
+                }
+            });
+            core::hint::black_box(sum);
+            hprintln!(
+                "| one sample: the settle boundary's series (coefficients: {}) | {} |",
+                coefficients.len(),
+                instructions(t_series) / 256
+            );
+        } else {
+            failures += 1;
+        }
         let navigated: [f32; 3] = [x[0], x[1], x[2]];
         for (point, label) in [
             (
