@@ -507,9 +507,11 @@ fn settle_fraction(
         // The true angle lies within θ̂ ± e_θ (and in [0°, 90°]); all of
         // that interval must be inside the boundary's, else no settling is
         // credited (never extrapolate the boundary).
+        // (Finite here: compares, not libm's fmaxf/fminf calls.)
+        let (low, high) = (angle - angle_error, angle + angle_error);
         let (low, high) = (
-            (angle - angle_error).max(0.0),
-            (angle + angle_error).min(90.0),
+            if low < 0.0 { 0.0 } else { low },
+            if high > 90.0 { 90.0 } else { high },
         );
         if !(low >= lo && high <= hi) {
             return false;
@@ -520,28 +522,39 @@ fn settle_fraction(
         );
         speed + margin <= v_max
     };
-    let mut state = [0u32; MAX_SOBOL_DIMENSIONS];
+    // One column of lanes per uncertain input: the batch's Sobol' points,
+    // then their mapped values.
+    let mut bits = [[0u32; SAMPLE_LANES]; MAX_SOBOL_DIMENSIONS];
     let mut t = [[0.0f32; SAMPLE_LANES]; MAX_INPUTS];
+    let columns = n_uncertain.min(MAX_SOBOL_DIMENSIONS);
     let mut settled = 0u32;
     let mut index = 0u32;
     while index < u32::from(samples) {
-        // The next (up to) SAMPLE_LANES points, one per lane; a short last
-        // batch repeats its last point in the lanes it does not count.
+        // The next (up to) SAMPLE_LANES points, one per lane, each after the
+        // lane before it (the first after the previous batch's last); a
+        // short last batch repeats its last point in the lanes it does not
+        // count.
         let lanes = (u32::from(samples) - index).min(SAMPLE_LANES as u32) as usize;
         for lane in 0..SAMPLE_LANES {
+            let previous = (lane + SAMPLE_LANES - 1) % SAMPLE_LANES;
+            let bits = bits.get_mut(..columns).unwrap_or(&mut []);
             if lane < lanes {
-                if index > 0 {
-                    sobol.advance(state.get_mut(..n_uncertain).unwrap_or(&mut []), index);
-                }
+                sobol.advance_lanes(bits, previous, lane, index);
                 index += 1;
+            } else {
+                for column in bits.iter_mut() {
+                    let last = column.get(previous).copied().unwrap_or(0);
+                    if let Some(x) = column.get_mut(lane) {
+                        *x = last;
+                    }
+                }
             }
-            workspace.quantiles.apply_point(
-                maps.get(..n_uncertain).unwrap_or(&[]),
-                &state,
-                lane,
-                &mut t,
-            );
         }
+        workspace.quantiles.apply_lanes(
+            maps.get(..n_uncertain).unwrap_or(&[]),
+            bits.get(..columns).unwrap_or(&[]),
+            &mut t,
+        );
         let (speeds, angles) = workspace.speed_and_angle_lanes(t.get(..n_uncertain).unwrap_or(&[]));
         for (&speed, &angle) in speeds.iter().zip(&angles).take(lanes) {
             if settles(speed, angle) {

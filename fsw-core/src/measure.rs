@@ -490,29 +490,33 @@ impl QuantileTable {
         map_directly(map, bits)
     }
 
-    /// One point's mapped values, all uncertain inputs at once:
+    /// A batch of points' mapped values, input by input:
     /// `out[position][lane]` = [`Self::apply`]`(position, maps[position],
-    /// bits[position])`.
+    /// bits[position][lane])` (one column of lanes per uncertain input, as
+    /// [`crate::sobol::Sobol::advance_lanes`] fills them).
     #[inline]
-    pub fn apply_point<const LANES: usize>(
+    pub fn apply_lanes<const LANES: usize>(
         &self,
         maps: &[SampleMap],
-        bits: &[u32],
-        lane: usize,
+        bits: &[[u32; LANES]],
         out: &mut [[f32; LANES]],
     ) {
-        let shift = self.index_shift & 31;
-        for (((&offset, map), &bits), values) in
+        let (shift, off_grid_mask) = (self.index_shift & 31, self.off_grid_mask);
+        for (((&offset, map), column), values) in
             self.offsets.iter().zip(maps).zip(bits).zip(out.iter_mut())
         {
-            let entry = usize::from(offset) + (bits >> shift) as usize;
-            let tabulated = offset != NOT_TABULATED && bits & self.off_grid_mask == 0;
-            let value = match self.values.get(entry) {
-                Some(&value) if tabulated => value,
-                _ => map_directly(map, bits),
+            // This input's entries and those after it (none if it is not
+            // tabulated): a point's index, bits >> (32 − m) < 2^m, falls
+            // in its own 2^m.
+            let entries = match offset {
+                NOT_TABULATED => &[][..],
+                _ => self.values.get(usize::from(offset)..).unwrap_or(&[]),
             };
-            if let Some(slot) = values.get_mut(lane) {
-                *slot = value;
+            for (value, &bits) in values.iter_mut().zip(column) {
+                *value = match entries.get((bits >> shift) as usize) {
+                    Some(&value) if bits & off_grid_mask == 0 => value,
+                    _ => map_directly(map, bits),
+                };
             }
         }
     }
@@ -802,10 +806,12 @@ mod tests {
                         direct.to_bits(),
                         "{samples} samples, input {position}, point {i}"
                     );
-                    let mut point = [[0.0f32; 2]; 5];
-                    let all_bits = [bits; 5];
-                    table.apply_point(&maps, &all_bits, 1, &mut point);
-                    assert_eq!(point[position][1].to_bits(), direct.to_bits());
+                    let mut lanes = [[0.0f32; 2]; 5];
+                    let all_bits = [[bits ^ 1, bits]; 5];
+                    table.apply_lanes(&maps, &all_bits, &mut lanes);
+                    assert_eq!(lanes[position][1].to_bits(), direct.to_bits());
+                    let off_direct = map.apply(crate::sobol::Sobol::unit_f32(bits ^ 1));
+                    assert_eq!(lanes[position][0].to_bits(), off_direct.to_bits());
                     // Off the grid: mapped directly.
                     let off = bits | 1;
                     let direct = map.apply(crate::sobol::Sobol::unit_f32(off));

@@ -144,6 +144,37 @@ impl Sobol {
         }
     }
 
+    /// [`Self::advance`] into sample lanes: `columns[dimension][lane]`
+    /// becomes point `index`, the point after `columns[dimension][previous]`
+    /// (point `index − 1`); point 0 is all zeros. The decision's batches
+    /// of [`crate::conditioned::SAMPLE_LANES`] points are built so, one
+    /// column per uncertain input, with no copy of the state.
+    #[inline]
+    pub fn advance_lanes<const LANES: usize>(
+        &self,
+        columns: &mut [[u32; LANES]],
+        previous: usize,
+        lane: usize,
+        index: u32,
+    ) {
+        let bit = index.trailing_zeros() as usize;
+        let row = match DIRECTIONS_BY_BIT.get(bit) {
+            Some(row) if index > 0 => row,
+            // Point 0 (all zeros), and never a row past the table.
+            _ => &[0; MAX_SOBOL_DIMENSIONS],
+        };
+        for (column, &direction) in columns.iter_mut().zip(row) {
+            let before = if index == 0 {
+                0
+            } else {
+                column.get(previous).copied().unwrap_or(0)
+            };
+            if let Some(x) = column.get_mut(lane) {
+                *x = before ^ direction;
+            }
+        }
+    }
+
     /// The f32 in [0, 1) of an integer coordinate, as [`Self::point`] gives
     /// it (the centre of its 2⁻³² cell): u32 → f32 rounds once, as the
     /// exact f64 of `point` rounded to f32 does.
@@ -246,6 +277,23 @@ mod tests {
                 let cell = ((x << (m - a)) | y) as usize;
                 assert!(!seen[cell], "a = {a}");
                 seen[cell] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn advancing_in_lanes_walks_the_sequence() {
+        let sobol = Sobol::new();
+        let mut columns = [[0u32; 4]; MAX_SOBOL_DIMENSIONS];
+        for index in 0..3000u32 {
+            let lane = (index % 4) as usize;
+            sobol.advance_lanes(&mut columns, (lane + 3) % 4, lane, index);
+            for (dimension, column) in columns.iter().enumerate() {
+                assert_eq!(
+                    Some(column[lane]),
+                    sobol.point_bits(index, dimension),
+                    "{index} {dimension}"
+                );
             }
         }
     }

@@ -318,13 +318,20 @@ fn main() -> ! {
             // The same maps tabulated for a 1,024-sample run (what the
             // decision does), then looked up at the run's points.
             let t_tabulate = measure(|| table.build(core::hint::black_box(&maps), 1024));
+            // Four points at a time, as the decision looks them up (16
+            // batches of grid points, made beforehand, 4 times over).
+            let mut mapped = [[0.0f32; 4]; 6];
+            let batches: [[[u32; 4]; 6]; 16] = core::array::from_fn(|batch| {
+                core::array::from_fn(|k| {
+                    core::array::from_fn(|lane| (((batch * 4 + lane) ^ k) as u32) << 22)
+                })
+            });
             let t_lookups = measure(|| {
-                for index in 0..256u32 {
-                    let bits = index << 22;
-                    for (position, (value, map)) in t.iter_mut().zip(&maps).enumerate() {
-                        *value = table.apply(position, map, core::hint::black_box(bits));
+                for _ in 0..4 {
+                    for bits in &batches {
+                        table.apply_lanes(&maps, core::hint::black_box(bits), &mut mapped);
+                        core::hint::black_box(&mapped);
                     }
-                    core::hint::black_box(&t);
                 }
             });
             let mut sum = 0.0f32;
@@ -352,7 +359,7 @@ fn main() -> ! {
                 instructions(t_tabulate)
             );
             hprintln!(
-                "| one sample: {} maps looked up | {} |",
+                "| one sample: {} maps looked up, 4 samples at a time | {} |",
                 n,
                 instructions(t_lookups) / 256
             );
