@@ -63,10 +63,8 @@ pub fn host_store() -> HostStore {
         nv::HostMemory::erased(layout.total_len()),
         layout.page_len(),
     );
-    match TableStore::open(storage) {
-        Ok((store, _)) => store,
-        // The layout is this one's own: it always fits.
-        Err(_) => unreachable!("a storage of the layout's own size holds the layout"),
-    }
+    // Word-aligned memory of the layout's own size, every byte erased:
+    // the layout fits and there is nothing to restore.
+    TableStore::without_tables(storage, layout)
 }
 pub use surrogate::{EvalError, EvaluationPlan, SurrogateView};

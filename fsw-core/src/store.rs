@@ -411,7 +411,23 @@ impl<S: Storage> TableStore<S> {
     pub fn open(storage: S) -> Result<(TableStore<S>, RestoreReport), StorageError> {
         let layout = NvLayout::new(storage.page_len());
         layout.check(&storage)?;
-        let mut store = TableStore {
+        let mut store = TableStore::without_tables(storage, layout);
+        let empty_key = TableKey {
+            kind: TableKind::Surrogate,
+            table_id: 0,
+        };
+        let mut report = [(empty_key, Restored::Empty); SLOT_COUNT];
+        for (entry, key) in report.iter_mut().zip(crate::nv::all_keys()) {
+            *entry = (key, store.restore_slot(key));
+        }
+        Ok((store, report))
+    }
+
+    /// A store over `storage` laid out as `layout`, with no active table
+    /// and no upload: what [`Self::open`] starts from once the layout fits,
+    /// and all there is to a store over erased storage.
+    pub(crate) fn without_tables(storage: S, layout: NvLayout) -> TableStore<S> {
+        TableStore {
             storage,
             layout,
             active: [None; SLOT_COUNT],
@@ -423,16 +439,7 @@ impl<S: Storage> TableStore<S> {
                 head: [0; HEAD_LEN],
                 held: 0,
             },
-        };
-        let empty_key = TableKey {
-            kind: TableKind::Surrogate,
-            table_id: 0,
-        };
-        let mut report = [(empty_key, Restored::Empty); SLOT_COUNT];
-        for (entry, key) in report.iter_mut().zip(crate::nv::all_keys()) {
-            *entry = (key, store.restore_slot(key));
         }
-        Ok((store, report))
     }
 
     /// Make the newest record of slot `key` that validates active.

@@ -435,3 +435,18 @@ fn uploads_in_chunks_of_any_size_store_the_image_exactly() {
         );
     }
 }
+
+/// The host store starts as a store opened over erased storage would: its
+/// storage passes the layout's check and holds no table.
+#[test]
+fn the_host_store_is_an_opened_empty_store() {
+    let store = fsw_core::host_store();
+    assert!(store.active_surrogate(DecisionPoint::Braking).is_none());
+    let (reopened, report) = TableStore::open(store.into_storage()).unwrap();
+    assert!(
+        report
+            .iter()
+            .all(|(_, restored)| *restored == Restored::Empty)
+    );
+    assert!(reopened.active_limits(DecisionPoint::Deployment).is_none());
+}
