@@ -8,9 +8,11 @@
 #![no_std]
 #![no_main]
 
+mod exit;
+
 use cortex_m::peripheral::{SYST, syst::SystClkSource};
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::hprintln;
 use fsw_core::DecisionWorkspace;
 use fsw_core::nv::{NvLayout, REFERENCE_PAGE_LEN, RamStorage};
 use fsw_core::store::TableStore;
@@ -39,15 +41,6 @@ static mut PLAN: fsw_core::EvaluationPlan<f32> = fsw_core::EvaluationPlan::new()
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
 /// The sample maps tabulated, as a decision does (its own copy).
 static mut QUANTILES: fsw_core::measure::QuantileTable = fsw_core::measure::QuantileTable::new();
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    hprintln!("panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::bkpt();
-    }
-}
 
 /// SysTick ticks elapsed between two readings of the down-counter (24 bit).
 fn ticks(before: u32, after: u32) -> u32 {
@@ -80,11 +73,7 @@ fn known_loop(n: u32) {
 #[entry]
 fn main() -> ! {
     let Some(mut peripherals) = cortex_m::Peripherals::take() else {
-        hprintln!("no peripherals");
-        debug::exit(debug::EXIT_FAILURE);
-        loop {
-            cortex_m::asm::bkpt();
-        }
+        exit::fail("no peripherals");
     };
     peripherals.SYST.set_clock_source(SystClkSource::Core);
     peripherals.SYST.set_reload(0x00ff_ffff);
@@ -118,11 +107,7 @@ fn main() -> ! {
     };
     let mut failures = 0u32;
     let Ok((mut store, _)) = TableStore::open(RamStorage::new(nv, REFERENCE_PAGE_LEN)) else {
-        hprintln!("the table storage does not open");
-        debug::exit(debug::EXIT_FAILURE);
-        loop {
-            cortex_m::asm::bkpt();
-        }
+        exit::fail("the table storage does not open");
     };
     for image in [
         SURROGATE_DEPLOYMENT,
@@ -146,11 +131,7 @@ fn main() -> ! {
             .and_then(|storage| TableStore::open(core::hint::black_box(storage)).ok())
     });
     let Some((mut load_store, _)) = load_store else {
-        hprintln!("the second table storage does not open");
-        debug::exit(debug::EXIT_FAILURE);
-        loop {
-            cortex_m::asm::bkpt();
-        }
+        exit::fail("the second table storage does not open");
     };
     let install = measure(|| {
         if load_store
@@ -513,12 +494,5 @@ fn main() -> ! {
         }
     }
     hprintln!("bench done: {} failures", failures);
-    debug::exit(if failures == 0 {
-        debug::EXIT_SUCCESS
-    } else {
-        debug::EXIT_FAILURE
-    });
-    loop {
-        cortex_m::asm::bkpt();
-    }
+    exit::exit(failures == 0)
 }

@@ -8,8 +8,10 @@
 
 mod checks;
 
+mod exit;
+
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hio, hprintln};
+use cortex_m_semihosting::hio;
 use fsw_core::DecisionWorkspace;
 
 /// The decisions' working memory.
@@ -23,15 +25,6 @@ struct Nv<const N: usize>([u8; N]);
 static mut NV: Nv<{ checks::NV_LEN }> = Nv([0; checks::NV_LEN]);
 /// Scratch memory of the power-cut section (two storages).
 static mut SCRATCH: Nv<{ checks::SCRATCH_LEN }> = Nv([0; checks::SCRATCH_LEN]);
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    hprintln!("panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::bkpt();
-    }
-}
 
 /// Semihosting standard output as a `core::fmt::Write`.
 struct HostOut(hio::HostStream);
@@ -64,12 +57,5 @@ fn main() -> ! {
         (Ok(stream), Some(mut state)) => checks::run(&mut HostOut(stream), &mut state),
         _ => 1,
     };
-    debug::exit(if failures == 0 {
-        debug::EXIT_SUCCESS
-    } else {
-        debug::EXIT_FAILURE
-    });
-    loop {
-        cortex_m::asm::bkpt();
-    }
+    exit::exit(failures == 0)
 }

@@ -10,10 +10,11 @@
 #![no_std]
 #![no_main]
 
+mod exit;
+
 use cortex_m_rt::entry;
 // The defmt global logger: frames over semihosting to QEMU's standard
 // output, decoded on the host with `defmt-print -e ELF`.
-use cortex_m_semihosting::{debug, hprintln};
 use defmt_semihosting as _;
 use fsw_core::DecisionWorkspace;
 use fsw_core::link::{
@@ -48,15 +49,6 @@ const NV_LEN: usize = NvLayout::new(NV_PAGE_LEN).total_len();
 /// coefficients are read in place as `f32`).
 #[repr(C, align(4))]
 struct Nv([u8; NV_LEN]);
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    hprintln!("panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::bkpt();
-    }
-}
 
 /// The CMSDK APB UART: DATA, STATE (bit 0 transmit buffer full, bit 1
 /// receive buffer full), CTRL (bit 0 transmit, bit 1 receive enable),
@@ -189,11 +181,7 @@ fn boot(
         }
         Err(error) => {
             defmt::error!("boot: the table storage: {}", error);
-            hprintln!("the table storage does not open");
-            debug::exit(debug::EXIT_FAILURE);
-            loop {
-                cortex_m::asm::bkpt();
-            }
+            exit::fail("the table storage does not open");
         }
     }
 }

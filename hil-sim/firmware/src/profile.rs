@@ -6,8 +6,10 @@
 #![no_std]
 #![no_main]
 
+mod exit;
+
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::hprintln;
 use fsw_core::DecisionWorkspace;
 use fsw_core::nv::{NvLayout, REFERENCE_PAGE_LEN, RamStorage};
 use fsw_core::store::TableStore;
@@ -31,28 +33,11 @@ struct Nv([u8; NV_LEN]);
 static mut NV: Nv = Nv([0; NV_LEN]);
 static mut WORKSPACE: DecisionWorkspace = DecisionWorkspace::new();
 
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    hprintln!("panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::bkpt();
-    }
-}
-
 /// Where the profiled window opens and closes (its address is the mark).
 #[inline(never)]
 #[unsafe(no_mangle)]
 pub extern "C" fn profile_mark(which: u32) {
     core::hint::black_box(which);
-}
-
-fn fail(message: &str) -> ! {
-    hprintln!("{}", message);
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::bkpt();
-    }
 }
 
 #[entry]
@@ -61,22 +46,23 @@ fn main() -> ! {
     #[allow(static_mut_refs)]
     let (nv, workspace) = unsafe { (&mut NV.0, &mut WORKSPACE) };
     let Ok((mut store, _)) = TableStore::open(RamStorage::new(nv, REFERENCE_PAGE_LEN)) else {
-        fail("the table storage does not open");
+        exit::fail("the table storage does not open");
     };
     for image in IMAGES {
         if store.install(image).is_err() {
-            fail("a benchmark table is refused");
+            exit::fail("a benchmark table is refused");
         }
     }
-    // The bench's navigated state: 37 % of each navigated input's range.
+    // The bench's navigated state: 37 % of each navigated input's range
+    // (of the deployment surrogate, as the bench takes it).
     let mut navigated = [0.0f32; 3];
-    match store.active_surrogate(DecisionPoint::Braking) {
+    match store.active_surrogate(DecisionPoint::Deployment) {
         Some(surrogate) => {
             for (value, spec) in navigated.iter_mut().zip(surrogate.inputs.iter()) {
                 *value = spec.lo + 0.37 * (spec.hi - spec.lo);
             }
         }
-        None => fail("no braking surrogate"),
+        None => exit::fail("no deployment surrogate"),
     }
     profile_mark(1);
     let decision = fsw_core::decide(
@@ -87,8 +73,5 @@ fn main() -> ! {
     );
     profile_mark(2);
     hprintln!("decision: go {}", decision.go);
-    debug::exit(debug::EXIT_SUCCESS);
-    loop {
-        cortex_m::asm::bkpt();
-    }
+    exit::exit(true)
 }
