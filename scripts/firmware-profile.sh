@@ -4,8 +4,9 @@
 # samples, on the benchmark tables, between two calls of `profile_mark`) in
 # QEMU mps2-an386 with every translated and every executed block logged
 # (`-d in_asm,exec,nochain`), summed per function by
-# scripts/firmware-profile.py. The total agrees with scripts/firmware-bench.sh
-# to the SysTick calibration's few tens of instructions. Functions are as
+# scripts/firmware-profile.py. The total is within a few thousand
+# instructions of scripts/firmware-bench.sh's (each image is optimised on its
+# own, and the bench's SysTick reading is calibrated). Functions are as
 # linked: LTO inlines the conditioning, the moments and the sample loop into
 # `evaluate_decision`, the samples' kernel stays `DecisionWorkspace::sum`
 # (docs/decisions.md has the parts measured one by one). Needs
