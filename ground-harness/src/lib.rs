@@ -15,6 +15,7 @@ pub mod integrator;
 pub mod monte_carlo;
 pub mod nci;
 pub mod propagation;
+pub mod result_dir;
 pub mod results_file;
 pub mod rocks;
 pub mod scenario;
