@@ -20,6 +20,7 @@ pub mod results_file;
 pub mod rocks;
 pub mod scenario;
 pub mod shard;
+pub mod table_directory;
 pub mod uncertainty;
 pub mod units;
 pub mod uplink;

@@ -64,11 +64,28 @@ pub mod shortest_optional {
 /// Writes `text` to `path` through a temporary file renamed over it, so a
 /// reader never sees half a file.
 pub fn write_atomically(path: &Path, text: &str) -> Result<(), (PathBuf, io::Error)> {
+    write_bytes_atomically(path, text.as_bytes())
+}
+
+/// [`write_atomically`] for bytes: the temporary file (`<path>.<pid>.tmp`,
+/// so two writers never share one) is synced before the rename.
+pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> Result<(), (PathBuf, io::Error)> {
+    use std::io::Write;
     let mut temporary = path.as_os_str().to_owned();
-    temporary.push(".tmp");
+    temporary.push(format!(".{}.tmp", std::process::id()));
     let temporary = PathBuf::from(temporary);
-    std::fs::write(&temporary, text).map_err(|e| (temporary.clone(), e))?;
-    std::fs::rename(&temporary, path).map_err(|e| (path.to_path_buf(), e))
+    let written = std::fs::File::create(&temporary).and_then(|mut file| {
+        file.write_all(bytes)?;
+        file.sync_all()
+    });
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&temporary);
+        return Err((temporary, e));
+    }
+    std::fs::rename(&temporary, path).map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        (path.to_path_buf(), e)
+    })
 }
 
 /// The files of a fresh run before its first result exists: each written

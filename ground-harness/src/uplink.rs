@@ -32,15 +32,20 @@ pub enum UplinkError {
     #[error("framing a command: {0}")]
     Frame(fsw_core::link::FrameError),
     /// No valid reply after every retry.
-    #[error("{command}: no valid reply after {attempts} attempts; upload aborted")]
+    #[error(
+        "no valid reply to the {command} after {attempts} attempts{}",
+        if *.upload_aborted { "; the upload was aborted and the active table is unchanged" } else { "" }
+    )]
     NoReply {
-        /// The command.
+        /// The command, in words.
         command: String,
         /// Attempts made.
         attempts: u32,
+        /// Whether this ended an upload (which was then aborted).
+        upload_aborted: bool,
     },
     /// The flight core refused a command.
-    #[error("{command}: refused by the flight core: {reason}")]
+    #[error("the flight core refused the {command}: {reason}")]
     Refused {
         /// The command.
         command: String,
@@ -51,7 +56,10 @@ pub enum UplinkError {
     #[error("not a table image: {0}")]
     Image(tables::TableError),
     /// The active table differs from the image.
-    #[error("the active table of {key:?} differs from the image at byte {offset}")]
+    #[error(
+        "the active {} differs from the image from byte {offset} on",
+        slot_words(*.key)
+    )]
     Mismatch {
         /// The slot.
         key: TableKey,
@@ -59,7 +67,7 @@ pub enum UplinkError {
         offset: usize,
     },
     /// An unexpected reply.
-    #[error("{command}: unexpected reply {reply}")]
+    #[error("the flight core answered the {command} with an unexpected reply ({reply})")]
     Unexpected {
         /// The command.
         command: String,
@@ -485,16 +493,40 @@ pub struct Session<'l, L: FrameLink> {
     pub retries: usize,
 }
 
+/// A slot in words: "surrogate table 0", "settle-boundary table 2".
+pub fn slot_words(key: TableKey) -> String {
+    let kind = match key.kind {
+        tables::TableKind::Surrogate => "surrogate",
+        tables::TableKind::Limits => "limits",
+        tables::TableKind::SettleBoundary => "settle-boundary",
+    };
+    format!("{kind} table {}", key.table_id)
+}
+
+/// A command in words, for log lines and error messages.
 fn name_of(command: &Command<'_>) -> String {
     match command {
-        Command::Chunk { offset, data } => format!("CHUNK {} bytes at {offset}", data.len()),
-        Command::Begin { key, total } => {
-            format!("BEGIN {:?} id {} ({total} bytes)", key.kind, key.table_id)
+        Command::Chunk { offset, data } => {
+            format!("chunk of {} bytes at offset {offset}", data.len())
         }
-        Command::Activate { key } => format!("ACTIVATE {:?} id {}", key.kind, key.table_id),
-        Command::Dump { offset, len, .. } => format!("DUMP {len} bytes at {offset}"),
-        Command::Decide { point, .. } => format!("DECIDE {point:?}"),
-        other => format!("{other:?}").to_uppercase(),
+        Command::Begin { key, total } => {
+            format!("begin of {} ({total} bytes)", slot_words(*key))
+        }
+        Command::Commit => "commit".into(),
+        Command::Activate { key } => format!("activation of {}", slot_words(*key)),
+        Command::Abort => "abort".into(),
+        Command::Dump { key, offset, len } => format!(
+            "dump of {len} bytes at offset {offset} of the active {}",
+            slot_words(*key)
+        ),
+        Command::Status { key } => format!("status request for {}", slot_words(*key)),
+        Command::Decide { point, .. } => format!(
+            "{} decision",
+            match point {
+                tables::DecisionPoint::Deployment => "deployment",
+                tables::DecisionPoint::Braking => "braking",
+            }
+        ),
     }
 }
 
@@ -547,6 +579,7 @@ impl<'l, L: FrameLink> Session<'l, L> {
         Err(UplinkError::NoReply {
             command: name_of(command),
             attempts: self.settings.attempts.max(1),
+            upload_aborted: false,
         })
     }
 
@@ -554,7 +587,7 @@ impl<'l, L: FrameLink> Session<'l, L> {
         match self.request(&Command::Status { key })? {
             Reply::Status { state, active } => Ok((state, active)),
             other => Err(UplinkError::Unexpected {
-                command: "STATUS".into(),
+                command: name_of(&Command::Status { key }),
                 reply: other.describe(),
             }),
         }
@@ -624,7 +657,16 @@ impl<'l, L: FrameLink> Session<'l, L> {
             // Best effort: the flight core drops a partial upload.
             let _ = self.request(&Command::Abort);
         }
-        result.map(|()| key)
+        result.map(|()| key).map_err(|e| match e {
+            UplinkError::NoReply {
+                command, attempts, ..
+            } => UplinkError::NoReply {
+                command,
+                attempts,
+                upload_aborted: true,
+            },
+            other => other,
+        })
     }
 
     fn upload_commands(
@@ -688,6 +730,7 @@ impl<'l, L: FrameLink> Session<'l, L> {
                 return Err(UplinkError::NoReply {
                     command: name_of(&command),
                     attempts: self.settings.attempts.max(1),
+                    upload_aborted: false,
                 });
             }
         }
@@ -713,7 +756,7 @@ impl<'l, L: FrameLink> Session<'l, L> {
                 Reply::Nak(FlightUplinkError::NoActiveTable) => return Ok(None),
                 other => {
                     return Err(UplinkError::Unexpected {
-                        command: "DUMP".into(),
+                        command: format!("dump of the active {}", slot_words(key)),
                         reply: other.describe(),
                     });
                 }
@@ -754,7 +797,10 @@ impl<'l, L: FrameLink> Session<'l, L> {
         })? {
             Reply::Decision(d) => Ok(d),
             other => Err(UplinkError::Unexpected {
-                command: "DECIDE".into(),
+                command: name_of(&Command::Decide {
+                    point,
+                    navigated: heapless::Vec::new(),
+                }),
                 reply: other.describe(),
             }),
         }

@@ -13,37 +13,65 @@ use std::path::{Path, PathBuf};
 
 use crate::cli::CliError;
 use crate::plots::PlotError;
+use ground_harness::result_dir::{Request, ResultDir};
 
 /// A command's output directory and the files written to it, in order.
+///
+/// The directory is a [`ResultDir`]: the run writes into its staging
+/// directory ([`Report::root`]) and [`Report::finish`] (or
+/// [`Report::commit`]) puts it in place with its manifest; a run that
+/// fails before that leaves `--out` as it was.
 #[derive(Debug)]
 pub struct Report {
-    root: PathBuf,
+    dir: ResultDir,
     files: Vec<String>,
 }
 
+/// `dir`, or `out/<name>` when `None`.
+pub fn out_dir(dir: Option<&Path>, name: &str) -> PathBuf {
+    dir.map_or_else(|| Path::new("out").join(name), Path::to_path_buf)
+}
+
 impl Report {
-    /// The directory `dir`, or `out/<command>` when `None`; created if
-    /// missing.
-    pub fn new(dir: Option<&Path>, command: &str) -> Result<Report, CliError> {
-        let root = dir.map_or_else(|| Path::new("out").join(command), Path::to_path_buf);
-        std::fs::create_dir_all(&root).map_err(|source| CliError::Io {
-            path: root.clone(),
-            source,
-        })?;
+    /// Begins the run of `request` in `dir` (or `out/<name>`): takes its
+    /// lock and checks what it may replace (see [`ResultDir::begin`]);
+    /// notes (a stale lock taken over) go to stderr.
+    pub fn begin(dir: Option<&Path>, name: &str, request: Request<'_>) -> Result<Report, CliError> {
+        let out = out_dir(dir, name);
+        let dir = ResultDir::begin(&out, request)?;
+        for note in dir.notes() {
+            eprintln!("note: {note}");
+        }
         Ok(Report {
-            root,
+            dir,
             files: Vec::new(),
         })
     }
 
-    /// The directory.
+    /// A one-shot command's report (it replaces an earlier result of the
+    /// same command once it has finished; anything else needs `force`).
+    pub fn new(
+        dir: Option<&Path>,
+        name: &str,
+        command: &str,
+        force: bool,
+    ) -> Result<Report, CliError> {
+        Report::begin(dir, name, Request::replaceable(command, force))
+    }
+
+    /// The directory the run writes into (the staging directory).
     pub fn root(&self) -> &Path {
-        &self.root
+        self.dir.path()
+    }
+
+    /// Where the result will be: `--out`.
+    pub fn target(&self) -> &Path {
+        self.dir.target()
     }
 
     /// The path of `name` inside the directory.
     pub fn path(&self, name: &str) -> PathBuf {
-        self.root.join(name)
+        self.root().join(name)
     }
 
     /// The files written (or registered) so far, in order.
@@ -130,11 +158,26 @@ impl Report {
             .collect()
     }
 
-    /// Write `summary.md`, print it, and say where the files are.
-    pub fn finish(mut self, summary: &str) -> Result<(), CliError> {
+    /// Write `summary.md`, put the directory in place, print the summary,
+    /// and say where the files are.
+    pub fn finish(self, summary: &str) -> Result<(), CliError> {
+        self.finish_with(summary, serde_json::Value::Null)
+    }
+
+    /// [`Report::finish`] with `contents` in the manifest (the command's
+    /// own index of its files).
+    pub fn finish_with(mut self, summary: &str, contents: serde_json::Value) -> Result<(), CliError> {
         self.text("summary.md", summary)?;
+        let target = self.target().to_path_buf();
+        self.dir.commit(contents)?;
         print!("{summary}");
-        println!("files in {}", self.root.display());
+        println!("files in {}", target.display());
+        Ok(())
+    }
+
+    /// Put the directory in place without a summary (a shard's).
+    pub fn commit(self) -> Result<(), CliError> {
+        self.dir.commit(serde_json::Value::Null)?;
         Ok(())
     }
 }
@@ -303,13 +346,15 @@ mod tests {
     #[test]
     fn files_are_listed_once_in_the_order_written() {
         let dir = std::env::temp_dir().join(format!("ground-report-{}", std::process::id()));
-        let mut report = Report::new(Some(&dir), "test").unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut report = Report::new(Some(&dir), "test", "ground test", false).unwrap();
         report
             .csv("a.csv", ["x_m", "y_m"], [["1", "2"], ["3", "4"]])
             .unwrap();
         report.json("b.json", &serde_json::json!({"k": 1})).unwrap();
         report.register("a.csv");
         assert_eq!(report.files(), ["a.csv", "b.json"]);
+        report.commit().unwrap();
         assert_eq!(
             std::fs::read_to_string(dir.join("a.csv")).unwrap(),
             "x_m,y_m\n1,2\n3,4\n"
@@ -318,6 +363,7 @@ mod tests {
             std::fs::read_to_string(dir.join("b.json")).unwrap(),
             "{\n  \"k\": 1\n}\n"
         );
+        ground_harness::result_dir::verify(&dir).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

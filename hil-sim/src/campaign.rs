@@ -137,6 +137,29 @@ pub fn run_range(
                 ),
             ));
         }
+        let mut seen = BTreeSet::new();
+        for record in &read {
+            if !seen.insert((record.surface.id(), record.index)) {
+                return Err(file_error(
+                    &samples_path,
+                    format!(
+                        "sample {} of surface {} is there twice",
+                        record.index,
+                        surface_name(record.surface)
+                    ),
+                ));
+            }
+            campaign.verify_record(record).map_err(|why| {
+                file_error(
+                    &samples_path,
+                    format!(
+                        "sample {} of surface {}: {why}; the file was changed after the run wrote it (start over with --force)",
+                        record.index,
+                        surface_name(record.surface)
+                    ),
+                )
+            })?;
+        }
         records = read;
         std::fs::write(&samples_path, complete).map_err(|e| file_error(&samples_path, e))?;
     } else {

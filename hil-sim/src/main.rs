@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use ground_harness::analyses::gamma_map::surface_from_name;
+use ground_harness::result_dir::{Request, ResultDir};
 use ground_harness::shard::{Shard, ShardRecord, check_shards, defining_arguments};
 use ground_harness::uplink::LinkFaults;
 use hil_sim::campaign::{self, Spec};
@@ -22,6 +23,8 @@ use sha2::{Digest, Sha256};
 
 /// The command a SIL shard records in its shard.json.
 const SIL_COMMAND: &str = "hil-sim sil";
+/// The most samples the fault cases reuse.
+const MAX_FAULT_SAMPLES: usize = 100_000;
 
 /// In-the-loop simulators of the flight core.
 #[derive(Debug, Parser)]
@@ -59,6 +62,9 @@ struct MergeArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// Replace whatever --out holds once the merge has finished.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -97,6 +103,10 @@ struct PilArgs {
     /// Output directory (default out/pil).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    force: bool,
     /// No progress.
     #[arg(long)]
     quiet: bool,
@@ -132,9 +142,15 @@ struct SilArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
-    /// Keep the finished samples of an interrupted campaign in --out.
+    /// Continue the interrupted campaign of --out (its rows in
+    /// <out>.partial/), or extend a finished one; every resumed row's
+    /// decisions are re-taken and must match bit for bit.
     #[arg(long)]
     resume: bool,
+    /// Replace whatever --out holds once this campaign has finished, and
+    /// discard an interrupted campaign's rows.
+    #[arg(long)]
+    force: bool,
     /// Exit with status 1 unless: no GO under the fault cases, the false-GO
     /// rate's 95 % upper bound within --max-false-go-rate for every
     /// decision point and surface model, every surrogate error within its
@@ -205,11 +221,21 @@ fn merge(args: MergeArgs) -> Result<bool, String> {
         ));
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/sil"));
+    if let Some(shard) = args.shards.iter().find(|d| same_directory(d, &out)) {
+        return Err(format!(
+            "--out {}: is the directory of a shard ({}); merge into another directory",
+            out.display(),
+            shard.display()
+        ));
+    }
     let mut argv = vec!["hil-sim".to_string(), "sil".to_string()];
     argv.extend(first.arguments.iter().cloned());
     argv.extend(["--out".to_string(), out.display().to_string()]);
     if let Some(threads) = args.threads {
         argv.extend(["--threads".to_string(), threads.to_string()]);
+    }
+    if args.force {
+        argv.push("--force".to_string());
     }
     let cli = Cli::try_parse_from(&argv).map_err(|e| {
         format!(
@@ -233,15 +259,16 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
             args.samples
         ));
     }
-    let surfaces = args
-        .surfaces
-        .iter()
-        .map(|name| {
-            surface_from_name(name).ok_or_else(|| {
-                format!("--surfaces {name}: expected smooth, nominal-rocks or flat-rocks")
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut surfaces = Vec::new();
+    for name in &args.surfaces {
+        let surface = surface_from_name(name.trim()).ok_or_else(|| {
+            format!("--surfaces {name}: expected smooth, nominal-rocks or flat-rocks (comma-separated)")
+        })?;
+        if surfaces.contains(&surface) {
+            return Err(format!("--surfaces {name}: expected each surface model once"));
+        }
+        surfaces.push(surface);
+    }
     if args.work_items {
         println!("{} samples", args.samples * surfaces.len() as u64);
         return Ok(true);
@@ -251,9 +278,20 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
     {
         return Err(format!("--max-false-go-rate {rate}: expected 0 to 1"));
     }
+    if !(1..=MAX_FAULT_SAMPLES).contains(&args.fault_samples) {
+        return Err(format!(
+            "--fault-samples {}: expected 1 to {MAX_FAULT_SAMPLES} samples",
+            args.fault_samples
+        ));
+    }
     let threads = args.threads.unwrap_or(0);
-    if args.threads == Some(0) {
-        return Err("--threads 0: expected at least 1".into());
+    let max_threads = 4 * std::thread::available_parallelism().map_or(1, usize::from);
+    if let Some(n) = args.threads
+        && !(1..=max_threads).contains(&n)
+    {
+        return Err(format!(
+            "--threads {n}: expected at least 1 thread and at most {max_threads} (4 per hardware thread)"
+        ));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -295,6 +333,21 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
         design: design_sha,
     };
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/sil"));
+    let request = match shards {
+        Some(_) => Request::campaign(SIL_COMMAND, false, args.force, &[]),
+        None => Request::campaign(
+            SIL_COMMAND,
+            args.resume,
+            args.force,
+            &[campaign::SAMPLES_FILE, campaign::SPEC_FILE],
+        ),
+    };
+    let result_dir = ResultDir::begin(&out, request).map_err(|e| e.to_string())?;
+    for note in result_dir.notes() {
+        eprintln!("note: {note}");
+    }
+    let target = result_dir.target().to_path_buf();
+    let out = result_dir.path().to_path_buf();
     let quiet = args.quiet;
     let total = args.samples * config.surfaces.len() as u64;
     let records = if let Some(shards) = shards {
@@ -302,6 +355,7 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
         let all = campaign::work_items(&config);
         let mut records = Vec::new();
         for (directory, record) in shards {
+            ground_harness::result_dir::verify(directory).map_err(|e| e.to_string())?;
             let spec_path = directory.join(campaign::SPEC_FILE);
             let found = std::fs::read_to_string(&spec_path)
                 .map_err(|e| format!("{}: {e}", spec_path.display()))?;
@@ -330,9 +384,18 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
                     record.shard
                 ));
             }
+            for r in &read {
+                campaign.verify_record(r).map_err(|why| {
+                    format!(
+                        "{}: sample {} of surface {}: {why}",
+                        directory.join(campaign::SAMPLES_FILE).display(),
+                        r.index,
+                        r.surface.id()
+                    )
+                })?;
+            }
             records.extend(read);
         }
-        std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
         let text = |e: hil_sim::sil::SilError| e.to_string();
         campaign::write(&out, campaign::SPEC_FILE, &expected).map_err(text)?;
         campaign::write(
@@ -353,7 +416,6 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
                     total,
                     "samples",
                 );
-                std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
                 record.write(&out).map_err(|e| e.to_string())?;
                 (shard.range(total), Some(record))
             }
@@ -379,11 +441,14 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
         if let Some(record) = shard_record.as_mut() {
             record.complete = true;
             record.write(&out).map_err(|e| e.to_string())?;
+            result_dir
+                .commit(serde_json::Value::Null)
+                .map_err(|e| e.to_string())?;
             let [start, end] = record.items;
             println!(
                 "shard {} of `{SIL_COMMAND}`: samples {start}..{end} of {total} done in {}, {:.1} s; combine the shards with `ground merge --out DIR SHARD_DIR...`",
                 record.shard,
-                out.display(),
+                target.display(),
                 started.elapsed().as_secs_f64()
             );
             return Ok(true);
@@ -448,10 +513,13 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
     }
     let md = campaign::summary_markdown(&summary, &faults, &header, check.as_ref());
     campaign::write(&out, "summary.md", &md).map_err(text)?;
+    result_dir
+        .commit(serde_json::Value::Null)
+        .map_err(|e| e.to_string())?;
     print!("{md}");
     println!(
         "files in {} ({:.1} s)",
-        out.display(),
+        target.display(),
         started.elapsed().as_secs_f64()
     );
     Ok(check.is_none_or(|c| c.failures.is_empty()))
@@ -547,15 +615,22 @@ fn pil(args: PilArgs) -> Result<bool, String> {
     if args.samples == 0 {
         return Err("--samples 0: expected at least 1".into());
     }
-    if args.timeout_ms == 0 {
-        return Err("--timeout-ms 0: expected at least 1".into());
+    if !(1..=600_000).contains(&args.timeout_ms) {
+        return Err(format!(
+            "--timeout-ms {}: expected 1 to 600000 ms",
+            args.timeout_ms
+        ));
     }
     let tables = TableSet::read(&args.tables).map_err(|e| format!("--tables: {e}"))?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/pil"));
+    let result_dir = ResultDir::begin(&out, Request::replaceable("hil-sim pil", args.force))
+        .map_err(|e| e.to_string())?;
     let records_path = if args.sil.is_dir() {
         args.sil.join(campaign::SAMPLES_FILE)
     } else {
         args.sil.clone()
     };
+    ground_harness::result_dir::verify_file(&records_path).map_err(|e| format!("--sil: {e}"))?;
     let records = campaign::read_records(&records_path).map_err(|e| format!("--sil: {e}"))?;
     if records.is_empty() {
         return Err(format!("--sil {}: no samples", records_path.display()));
@@ -634,9 +709,8 @@ fn pil(args: PilArgs) -> Result<bool, String> {
     .map_err(|e| e.to_string())?;
     drop(link);
     drop(qemu);
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/pil"));
-    std::fs::create_dir_all(&out).map_err(|e| format!("--out {}: {e}", out.display()))?;
     let text = |e: hil_sim::sil::SilError| e.to_string();
+    let out = result_dir.path().to_path_buf();
     campaign::write(
         &out,
         "pil.json",
@@ -645,9 +719,21 @@ fn pil(args: PilArgs) -> Result<bool, String> {
     .map_err(text)?;
     let md = summary.markdown();
     campaign::write(&out, "pil.md", &md).map_err(text)?;
+    let target = result_dir.target().to_path_buf();
+    result_dir
+        .commit(serde_json::Value::Null)
+        .map_err(|e| e.to_string())?;
     print!("{md}");
-    println!("files in {}", out.display());
+    println!("files in {}", target.display());
     Ok(summary.passed())
+}
+
+/// Whether two paths name one directory (canonically, where both exist).
+fn same_directory(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
 }
 
 fn hex(bytes: &[u8]) -> String {

@@ -22,6 +22,7 @@ use ground_harness::analyses::design::validate::{Validation, ValidationConfig};
 use ground_harness::analyses::design::{DecisionVector, DesignProblem};
 use ground_harness::analyses::flight_tables::{FlightModel, FlightTableConfig, NavigationDraws};
 use ground_harness::contact::{DrawKey, OutcomeKind};
+use ground_harness::table_directory::{TableDirectory, image_file_name};
 use ground_harness::uplink::{LinkFaults, MemoryLink, Session, UplinkSettings};
 use serde::{Deserialize, Serialize};
 use tables::SurfaceModel;
@@ -72,41 +73,32 @@ pub struct TableSet {
 }
 
 impl TableSet {
-    /// Reads `directory`.
+    /// Reads `directory`: a finished `ground tables build` whose every
+    /// file matches its manifest, each image in the slot its name and the
+    /// manifest give, each with its provenance
+    /// ([`ground_harness::table_directory::TableDirectory::read`]). Every
+    /// decision point's surrogate and limits must be there.
     pub fn read(directory: &Path) -> Result<TableSet, SilError> {
-        let manifest_path = directory.join("manifest.json");
-        let text =
-            std::fs::read_to_string(&manifest_path).map_err(|e| file_error(&manifest_path, e))?;
-        let manifest: Vec<serde_json::Value> =
-            serde_json::from_str(&text).map_err(|e| file_error(&manifest_path, e))?;
-        let mut images = Vec::new();
-        let mut provenance = serde_json::Value::Null;
-        for entry in &manifest {
-            let name = entry["file"]
-                .as_str()
-                .ok_or_else(|| file_error(&manifest_path, "an entry without \"file\""))?;
-            let path = directory.join(name);
-            let image = std::fs::read(&path).map_err(|e| file_error(&path, e))?;
-            if name == "surrogate_deployment.bin" {
-                let record = directory.join(
-                    entry["provenance"]
-                        .as_str()
-                        .ok_or_else(|| file_error(&manifest_path, "no provenance"))?,
-                );
-                let text = std::fs::read_to_string(&record).map_err(|e| file_error(&record, e))?;
-                provenance = serde_json::from_str(&text).map_err(|e| file_error(&record, e))?;
+        let set = TableDirectory::read(directory)
+            .map_err(|e| SilError::Inconsistent(e.to_string()))?;
+        for point in tables::DecisionPoint::ALL {
+            for kind in [tables::TableKind::Surrogate, tables::TableKind::Limits] {
+                if set.get(kind, point.id()).is_none() {
+                    return Err(SilError::Inconsistent(format!(
+                        "{}: no {} in its manifest",
+                        directory.display(),
+                        image_file_name(kind, point.id()).unwrap_or_default()
+                    )));
+                }
             }
-            images.push((name.to_string(), image));
         }
-        if provenance.is_null() {
-            return Err(file_error(
-                &manifest_path,
-                "no deployment surrogate in the manifest",
-            ));
-        }
+        let provenance = set
+            .get(tables::TableKind::Surrogate, tables::DecisionPoint::Deployment.id())
+            .map(|f| f.provenance.clone())
+            .unwrap_or_default();
         Ok(TableSet {
             directory: directory.to_path_buf(),
-            images,
+            images: set.files.into_iter().map(|f| (f.name, f.image)).collect(),
             provenance,
         })
     }
@@ -154,6 +146,17 @@ pub struct DecisionRecord {
 }
 
 impl DecisionRecord {
+    /// Equal bit for bit (f32 values compared by their bits).
+    pub fn same_bits(&self, other: &DecisionRecord) -> bool {
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let opt = |v: &Option<[f32; 5]>| v.map(|a| a.map(f32::to_bits));
+        bits(&self.navigated) == bits(&other.navigated)
+            && self.go == other.go
+            && self.reasons == other.reasons
+            && opt(&self.margins) == opt(&other.margins)
+            && opt(&self.statistics) == opt(&other.statistics)
+    }
+
     pub(crate) fn of(navigated: &[f32], decision: &Decision) -> DecisionRecord {
         DecisionRecord {
             navigated: navigated.to_vec(),
@@ -351,6 +354,54 @@ impl<'a> Campaign<'a> {
             deployment_errors,
             braking_errors,
         })
+    }
+
+    /// Checks a record read back (a resumed row, a shard's row): both
+    /// decisions re-taken from its navigated inputs must equal the
+    /// recorded ones bit for bit, its combined decision must follow from
+    /// them, and its truth must be self-consistent (settled only after a
+    /// touchdown; no braking decision after a touchdown before braking).
+    /// The truth itself is not re-propagated: that would cost what the row
+    /// cost.
+    pub fn verify_record(&self, record: &SampleRecord) -> Result<(), String> {
+        let mut workspace = Box::new(DecisionWorkspace::new());
+        let retaken = |point: DecisionPoint, recorded: &DecisionRecord, ws: &mut DecisionWorkspace| {
+            let decision = decide(self.store, ws, point, &recorded.navigated);
+            let again = DecisionRecord::of(&recorded.navigated, &decision);
+            if again.same_bits(recorded) {
+                Ok(())
+            } else {
+                Err(format!(
+                    "its {} decision is not the flight core's (recorded GO {} reasons {:#x}, re-taken GO {} reasons {:#x})",
+                    match point {
+                        DecisionPoint::Deployment => "deployment",
+                        DecisionPoint::Braking => "braking",
+                    },
+                    recorded.go,
+                    recorded.reasons,
+                    again.go,
+                    again.reasons
+                ))
+            }
+        };
+        retaken(DecisionPoint::Deployment, &record.deployment, &mut workspace)?;
+        if let Some(braking) = &record.braking {
+            retaken(DecisionPoint::Braking, braking, &mut workspace)?;
+        }
+        let combined = record.deployment.go && record.braking.as_ref().is_none_or(|b| b.go);
+        if combined != record.combined_go {
+            return Err(format!(
+                "its combined decision (GO {}) does not follow from its decisions",
+                record.combined_go
+            ));
+        }
+        if record.settled && !record.touched_down {
+            return Err("it settled without touching down".into());
+        }
+        if record.before_braking && record.braking.is_some() {
+            return Err("it has a braking decision after touching down before braking".into());
+        }
+        Ok(())
     }
 
     /// The settings.

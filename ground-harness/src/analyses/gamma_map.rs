@@ -121,6 +121,10 @@ pub enum GammaMapError {
         /// What went wrong.
         source: std::io::Error,
     },
+    /// A map's directory read back is not a finished map, or a file in it
+    /// changed after the map finished.
+    #[error(transparent)]
+    ResultDir(#[from] crate::result_dir::ResultDirError),
     /// A results file of an earlier run cannot be resumed: a line is not a
     /// cell of this map.
     #[error("{path}, line {line}: {message}")]

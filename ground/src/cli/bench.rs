@@ -37,6 +37,10 @@ pub struct BenchArgs {
     /// Output directory (default out/bench).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
     /// Short run: every section at minimal sizes (4 trajectories, one run
     /// per tolerance, 5 ms per RHS row); the numbers are noisy.
     #[arg(long)]
@@ -137,7 +141,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     }
     let scenario = Scenario::load(args.scenario.as_deref())?;
     let plan = plan(&args)?;
-    let mut out = Report::new(args.out.as_deref(), "bench")?;
+    let mut out = Report::new(args.out.as_deref(), "bench", "ground bench", args.force)?;
     let mut progress = |what: &str| {
         eprintln!("bench: {what}");
         let _ = std::io::stderr().flush();
@@ -146,11 +150,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let markdown = report.to_markdown();
     out.text("bench.md", &markdown)?;
     out.json("bench.json", &report)?;
+    let target = out.target().to_path_buf();
+    out.commit()?;
     print!("{markdown}");
     if !report.machine.release_build {
         eprintln!("\n{}\n", debug_build_warning());
     }
-    println!("files in {} (bench.md, bench.json)", out.root().display());
+    println!("files in {} (bench.md, bench.json)", target.display());
     if !report.machine.release_build {
         println!("(debug build: rerun as `{RELEASE_COMMAND}` for representative numbers)");
     }

@@ -10,6 +10,7 @@ use crate::plots::{
     ColourScale, Curve, EllipseOutline, Figure, HeatMap, HeatMapOptions, Histogram, MapPoints,
     PointSeries, heat_map, histogram_with_curve, scatter_projections_series,
 };
+use ground_harness::result_dir::Request;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::design::Touchdown;
 use ground_harness::analyses::design::point::{PointDesign, PointDesignConfig, point_design};
@@ -141,6 +142,10 @@ pub struct RobustArgs {
     /// Output directory (default out/design-robust).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
     /// No per-iteration progress.
     #[arg(long)]
     pub quiet: bool,
@@ -174,6 +179,10 @@ pub struct ValidateArgs {
     /// Output directory (default out/design-validate).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -260,6 +269,10 @@ pub struct PointArgs {
     /// Output directory (default out/design-point).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
     /// No per-iteration progress.
     #[arg(long)]
     pub quiet: bool,
@@ -368,7 +381,7 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
         },
         ..PointDesignConfig::default()
     };
-    let mut report = Report::new(args.out.as_deref(), "design-point")?;
+    let mut report = Report::new(args.out.as_deref(), "design-point", "ground design point", args.force)?;
     let solvers: Vec<Solver> = if args.compare_solvers {
         let chosen = Solver::from(args.solver);
         let other = match chosen {
@@ -686,7 +699,7 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
         },
     };
     let pool = thread_pool(args.threads)?;
-    let mut report = Report::new(args.out.as_deref(), "design-robust")?;
+    let mut report = Report::new(args.out.as_deref(), "design-robust", "ground design robust", args.force)?;
     let started = Instant::now();
     let quiet = args.quiet;
     let design = pool
@@ -922,7 +935,11 @@ fn validate_or_merge(
     };
     let spec_text = validation_spec_text(&scenario, &designs, &config)?;
     let pool = thread_pool(args.threads)?;
-    let mut report = Report::new(args.out.as_deref(), "design-validate")?;
+    let request = match shards {
+        Some(_) => Request::campaign("ground design validate", false, args.force, &[]),
+        None => Request::replaceable("ground design validate", args.force),
+    };
+    let mut report = Report::begin(args.out.as_deref(), "design-validate", request)?;
     let shard_run = args
         .shard
         .map(|shard| {
@@ -1020,7 +1037,7 @@ fn validate_or_merge(
             std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })?;
         }
         println!("validation: {:.1} s", wall_time_s);
-        return shard_run.finish(&report);
+        return shard_run.finish(report);
     }
     match shards {
         None => {

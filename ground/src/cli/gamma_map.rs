@@ -12,6 +12,7 @@ use crate::plots::{
     PointSeries, error_bar_plot, heat_map, scatter_projections_series,
 };
 use crate::provenance::{hex, provenance};
+use ground_harness::result_dir::Request;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::gamma_map::{
     CellCheck, CellResult, DEFAULT_SETTLE_THRESHOLD, GammaMap, GammaMapConfig, GammaMapError,
@@ -108,6 +109,10 @@ pub struct GammaMapArgs {
     /// Keep the finished cells of an earlier run in the same directory.
     #[arg(long)]
     pub resume: bool,
+    /// Replace whatever --out holds (a finished run, another command's
+    /// result) once this run has finished; discard an interrupted run.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -268,6 +273,9 @@ fn check_cells(args: &GammaMapArgs, config: &GammaMapConfig) -> Result<Vec<(f64,
     Ok(cells)
 }
 
+/// The command, as its results record it.
+const COMMAND: &str = "ground gamma-map";
+
 /// Run `ground gamma-map`.
 pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
     let started = Instant::now();
@@ -285,7 +293,19 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
         return Ok(());
     }
     let pool = thread_pool(args.threads)?;
-    let report = Report::new(args.out.as_deref(), "gamma-map")?;
+    let report = Report::begin(
+        args.out.as_deref(),
+        "gamma-map",
+        Request::campaign(
+            COMMAND,
+            args.resume,
+            args.force,
+            &[
+                ground_harness::analyses::gamma_map::CELLS_FILE,
+                ground_harness::analyses::gamma_map::SPEC_FILE,
+            ],
+        ),
+    )?;
     let mode = if args.resume {
         WriteMode::Resume
     } else {
@@ -359,12 +379,9 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
         }
         facts().write(report.root())?;
         println!("{cost_line}");
-        return shard_run.finish(&report);
+        return shard_run.finish(report);
     }
-    let root = report.root().to_path_buf();
-    let derived = pool.install(|| derive(&args, &map, &checks, threshold, report, &run.cells));
-    facts().write(&root)?;
-    derived?;
+    pool.install(|| derive(&args, &map, &checks, threshold, report, &run.cells, &facts))?;
     println!("{cost_line}");
     Ok(())
 }
@@ -373,7 +390,10 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
 /// shards recorded them): checks that each shard holds its cells of this
 /// very map, writes `cells.csv` and `spec.json` as a single run does, then
 /// runs the Monte Carlo checks and writes everything derived from the map.
-pub fn merge(args: &GammaMapArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(), CliError> {
+pub fn merge(
+    args: &GammaMapArgs,
+    shards: &[(PathBuf, ShardRecord)],
+) -> Result<(), CliError> {
     let started = Instant::now();
     let scenario = args.scenario.load()?;
     let config = config_from_args(args)?;
@@ -402,7 +422,11 @@ pub fn merge(args: &GammaMapArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(
         check_shard_items(directory, record, &keys, expected, true)?;
         cells.extend(found);
     }
-    let report = Report::new(args.out.as_deref(), "gamma-map")?;
+    let report = Report::begin(
+        args.out.as_deref(),
+        "gamma-map",
+        Request::campaign(COMMAND, false, args.force, &[]),
+    )?;
     let write = |name: &str, text: &str| {
         let path = report.path(name);
         std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })
@@ -412,18 +436,16 @@ pub fn merge(args: &GammaMapArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(
         &GammaMap::cells_file_text(&cells),
     )?;
     write(ground_harness::analyses::gamma_map::SPEC_FILE, &spec_text)?;
-    let root = report.root().to_path_buf();
-    let derived = pool.install(|| derive(args, &map, &checks, threshold, report, &cells));
-    pool.install(|| RunFacts::merged("gamma-map", started, cells.len(), shards))
-        .write(&root)?;
-    derived?;
+    let facts = || RunFacts::merged("gamma-map", started, cells.len(), shards);
+    pool.install(|| derive(args, &map, &checks, threshold, report, &cells, &facts))?;
     println!("merged {} shards: {} cells", shards.len(), cells.len());
     Ok(())
 }
 
 /// Everything a map run derives from its cells (in [`GammaMap::cells`]
 /// order), on the current pool: the Monte Carlo checks at `checks`, the
-/// settle boundaries and their table images, the figures and the summary.
+/// settle boundaries and their table images, the figures and the summary;
+/// `run.json` from `facts` last, before the directory is put in place.
 fn derive(
     args: &GammaMapArgs,
     map: &GammaMap,
@@ -431,6 +453,7 @@ fn derive(
     threshold: f64,
     mut report: Report,
     cells: &[CellResult],
+    facts: &dyn Fn() -> RunFacts,
 ) -> Result<(), CliError> {
     report.register(ground_harness::analyses::gamma_map::CELLS_FILE);
     report.register(ground_harness::analyses::gamma_map::SPEC_FILE);
@@ -475,6 +498,7 @@ fn derive(
         digests: &digests,
     };
     let summary = summary(map, &results, threshold, &report);
+    facts().write(report.root())?;
     report.finish(&summary)?;
     println!("Monte Carlo checks: wall time {check_time_s:.1} s");
     Ok(())
@@ -631,8 +655,8 @@ fn write_boundaries(
             let path = report.path(&name);
             std::fs::write(&path, &image).map_err(|source| CliError::Io { path, source })?;
             report.register(&name);
-            let record = format!("{name}.provenance.json");
-            report.text(&record, &provenance.record_text)?;
+            let record = ground_harness::table_directory::provenance_path(std::path::Path::new(&name));
+            report.text(&record.to_string_lossy(), &provenance.record_text)?;
             digests.push((boundary.surface, hex(&provenance.meta.provenance_digest)));
         }
     }

@@ -6,6 +6,7 @@ use super::CliError;
 use super::args::{argument, check_flag, progress_bar, ranges, thread_pool};
 use super::scenario::ScenarioArgs;
 use crate::plots::{ColourScale, Figure, HeatMap, HeatMapOptions, MapMarker, heat_map};
+use ground_harness::result_dir::Request;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::min_velocity::{
     DEFAULT_MAX_SPEED_CM_S, DEFAULT_TOLERANCE_CM_S, FORWARD_POSITION_LIMIT_M,
@@ -98,6 +99,10 @@ pub struct MinVelocityArgs {
     /// Output directory (default out/min-velocity).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a finished run, another command's
+    /// result) once this run has finished; discard an interrupted run.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -327,6 +332,9 @@ fn spec_text(
     serde_json::to_string_pretty(&spec).unwrap_or_default() + "\n"
 }
 
+/// The command, as its results record it.
+const COMMAND: &str = "ground min-velocity";
+
 /// Run `ground min-velocity`.
 pub fn run(args: MinVelocityArgs) -> Result<(), CliError> {
     velocity_or_merge(&args, None)
@@ -406,7 +414,11 @@ fn velocity_or_merge(
     let spec = spec_text(&scenario, &config, &plans, args.sweep_every);
     let analysis = MinVelocity::new(&scenario, config).map_err(velocity_error)?;
     let pool = thread_pool(args.threads)?;
-    let mut report = Report::new(args.out.as_deref(), "min-velocity")?;
+    let request = match shards {
+        Some(_) => Request::campaign(COMMAND, false, args.force, &[]),
+        None => Request::replaceable(COMMAND, args.force),
+    };
+    let mut report = Report::begin(args.out.as_deref(), "min-velocity", request)?;
     let mut merged = match shards {
         Some(shards) => Some(read_shard_rows(shards, &spec, &row_counts)?),
         None => None,
@@ -486,7 +498,7 @@ fn velocity_or_merge(
             let path = report.path(name);
             std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })?;
         }
-        return shard_run.finish(&report);
+        return shard_run.finish(report);
     }
     let path = report.path("spec.json");
     std::fs::write(&path, &spec).map_err(|source| CliError::Io { path, source })?;

@@ -147,6 +147,9 @@ pub enum CliError {
     /// The scenario could not be loaded or is invalid.
     #[error(transparent)]
     Scenario(#[from] ground_harness::scenario::ScenarioError),
+    /// A result directory could not be begun, committed or verified.
+    #[error(transparent)]
+    ResultDir(#[from] ground_harness::result_dir::ResultDirError),
     /// A propagation could not be set up.
     #[error(transparent)]
     Propagation(#[from] ground_harness::propagation::PropagationError),

@@ -23,6 +23,7 @@ use super::shard::{RunFacts, ShardRun, check_shard_spec};
 use crate::plots::{
     Figure, Histogram, PointSeries, histogram_with_curve, scatter_projections_series,
 };
+use ground_harness::result_dir::Request;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::contact::OutcomeKind;
 use ground_harness::monte_carlo::{
@@ -127,6 +128,10 @@ pub struct RunArgs {
     /// campaign; --samples may grow) and run only the others.
     #[arg(long)]
     pub resume: bool,
+    /// Replace whatever --out holds (a finished run, another command's
+    /// result) once this run has finished; discard an interrupted run.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -294,6 +299,9 @@ struct SummaryDocument<'a> {
     files: &'a [String],
 }
 
+/// The command, as its results record it.
+const COMMAND: &str = "ground monte-carlo";
+
 /// Run `ground monte-carlo`.
 pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
     let scenario = args.campaign.scenario.load()?;
@@ -304,7 +312,16 @@ pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
         return Ok(());
     }
     let pool = thread_pool(args.run.threads)?;
-    let report = Report::new(args.run.out.as_deref(), "monte-carlo")?;
+    let report = Report::begin(
+        args.run.out.as_deref(),
+        "monte-carlo",
+        Request::campaign(
+            COMMAND,
+            args.run.resume,
+            args.run.force,
+            &[SAMPLES_FILE, SPEC_FILE],
+        ),
+    )?;
     let mode = if args.run.resume {
         WriteMode::Resume
     } else {
@@ -362,7 +379,7 @@ pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
             write_empty_shard(&report, &campaign)?;
         }
         println!("{run_line}");
-        return shard_run.finish(&report);
+        return shard_run.finish(report);
     }
     write_results(report, &scenario.source.label(), &campaign, &run.results)?;
     println!("{run_line}");
@@ -373,7 +390,10 @@ pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
 /// the shards recorded them): checks that each shard holds its samples of
 /// this very campaign, then writes `samples.csv`, `spec.json`, the
 /// statistics, figures and summaries exactly as a single run does.
-pub fn merge(args: &MonteCarloArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(), CliError> {
+pub fn merge(
+    args: &MonteCarloArgs,
+    shards: &[(PathBuf, ShardRecord)],
+) -> Result<(), CliError> {
     let started = Instant::now();
     let scenario = args.campaign.scenario.load()?;
     let spec = spec_from_args(&args.campaign, &scenario)?;
@@ -399,7 +419,11 @@ pub fn merge(args: &MonteCarloArgs, shards: &[(PathBuf, ShardRecord)]) -> Result
         }
         results.extend(rows);
     }
-    let report = Report::new(args.run.out.as_deref(), "monte-carlo")?;
+    let report = Report::begin(
+        args.run.out.as_deref(),
+        "monte-carlo",
+        Request::campaign(COMMAND, false, args.run.force, &[]),
+    )?;
     let mut writer = OrderedSampleWriter::new(Vec::new(), 0);
     let samples_path = report.path(SAMPLES_FILE);
     let io = |source| CliError::Io {
@@ -461,7 +485,7 @@ fn write_results(
     report.json(
         "summary.json",
         &SummaryDocument {
-            command: "ground monte-carlo",
+            command: COMMAND,
             scenario: scenario_label,
             spec: campaign.spec(),
             statistics: &statistics,

@@ -4,19 +4,33 @@
 //! changed.
 //!
 //! A stage is a command line of `ground` (or `hil-sim`), run as a child
-//! process with its output in `<stage>/stage.log`; the report is drawn in
-//! this process. A stage's inputs digest is the SHA-256 of its name, its
-//! command line (with the run directory written `<run>`, without
-//! `--threads`, which changes no result), the resolved
-//! scenario, the program's version and source revision, and the outputs
-//! digests of the stages it reads; its outputs digest is the SHA-256 of
-//! every file it wrote (but `run.json`, whose wall times change from run to
-//! run, and the pipeline's own `stage.json`, `stage.log`). A stage whose
-//! `stage.json` records the same inputs digest and whose files still have
-//! the recorded outputs digest is up to date. A stage that was cut short
-//! (no `stage.json`, the same inputs) resumes where its command can
-//! (`gamma-map --resume`, `hil-sim sil --resume`) and starts over
-//! otherwise.
+//! process into its stage directory, which the child writes as a result
+//! directory ([`ground_harness::result_dir`]: staged, locked, put in place
+//! with its manifest only when it has finished, so a failing stage leaves
+//! the previous good result in place); the report is drawn in this
+//! process the same way. The pipeline's own files are in
+//! `<run>/pipeline/`: `<stage>.json` (the record of the stage's last
+//! finished run), `<stage>.log` (its last run's output) and
+//! `<stage>.pending` (a run begun and not finished).
+//!
+//! A stage's inputs digest is the SHA-256 of its name, its command line
+//! (with the run directory written `<run>`, without `--threads`, which
+//! changes no result), the resolved scenario, the SHA-256 of the program
+//! that runs it (the `ground` or `hil-sim` binary itself: any rebuild that
+//! changes the binary re-runs the stages it runs), and, for each stage it
+//! reads, the manifest of that stage's directory as it is now (verified
+//! file by file first, so the digest covers the files it reads, not a
+//! record's word for them). Its outputs digest is the SHA-256 of its own
+//! manifest. A stage whose record has the current inputs digest and whose
+//! directory still verifies with the recorded outputs digest is up to
+//! date. A stage that was cut short (`<stage>.pending` with the same
+//! inputs and the child's staging directory there) resumes where its
+//! command can (`gamma-map --resume`, `hil-sim sil --resume`) and starts
+//! over otherwise.
+//!
+//! One pipeline at a time holds a run (`<out>/<run>.lock`); `--stage`
+//! jobs (Slurm) share it and each holds its stage (`<run>/pipeline/
+//! <stage>.lock`), so two runs of one stage cannot both go ahead.
 //!
 //! With `--slurm`, the stages that are not up to date are submitted as
 //! Slurm jobs, each `ground pipeline … --stage NAME`, depending
@@ -32,7 +46,8 @@ use sha2::{Digest, Sha256};
 
 use super::CliError;
 use super::scenario::ScenarioArgs;
-use crate::provenance::{SOURCE_REVISION, hex};
+use crate::provenance::hex;
+use ground_harness::result_dir::DirLock;
 
 /// The stages, in the order they run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
@@ -186,14 +201,8 @@ struct StageRecord {
     wall_time_s: f64,
 }
 
-const RECORD: &str = "stage.json";
-const PENDING: &str = "stage.pending";
-const LOG: &str = "stage.log";
-
-/// Files of a stage directory that are not its results.
-fn is_result_file(name: &str) -> bool {
-    !matches!(name, RECORD | PENDING | LOG | "run.json" | "slurm.out")
-}
+/// The directory of the pipeline's own files in a run.
+const BOOKKEEPING: &str = "pipeline";
 
 /// The run's directories and settings, resolved.
 struct Run {
@@ -206,6 +215,14 @@ struct Run {
 impl Run {
     fn dir(&self, stage: StageName) -> PathBuf {
         self.root.join(stage.as_str())
+    }
+
+    /// `<run>/pipeline/<stage><suffix>`: the stage's record, log,
+    /// pending mark and lock.
+    fn bookkeeping(&self, stage: StageName, suffix: &str) -> PathBuf {
+        self.root
+            .join(BOOKKEEPING)
+            .join(format!("{}{suffix}", stage.as_str()))
     }
 
     /// Where the shards of a stage run under `--slurm` go.
@@ -489,52 +506,39 @@ fn plan(args: &PipelineArgs, profile: Profile, root: &Path, threads: Option<usiz
     ]
 }
 
-/// SHA-256 of every result file of `dir` (names and bytes, in name order,
-/// subdirectories included).
+/// The outputs digest of a stage directory: the SHA-256 of its manifest,
+/// after every file has been checked against it.
 fn outputs_digest(dir: &Path) -> Result<String, CliError> {
-    fn walk(dir: &Path, prefix: &str, files: &mut Vec<(String, PathBuf)>) -> Result<(), CliError> {
-        let entries = std::fs::read_dir(dir).map_err(|source| CliError::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?;
-        for entry in entries {
-            let entry = entry.map_err(|source| CliError::Io {
-                path: dir.to_path_buf(),
-                source,
-            })?;
-            let name = entry.file_name().to_string_lossy().into_owned();
-            let path = entry.path();
-            if path.is_dir() {
-                walk(&path, &format!("{prefix}{name}/"), files)?;
-            } else if !prefix.is_empty() || is_result_file(&name) {
-                files.push((format!("{prefix}{name}"), path));
-            }
-        }
-        Ok(())
-    }
-    let mut files = Vec::new();
-    walk(dir, "", &mut files)?;
-    files.sort();
-    let mut hasher = Sha256::new();
-    for (name, path) in files {
-        let bytes = std::fs::read(&path).map_err(|source| CliError::Io { path, source })?;
-        hasher.update((name.len() as u64).to_le_bytes());
-        hasher.update(name.as_bytes());
-        hasher.update((bytes.len() as u64).to_le_bytes());
-        hasher.update(&bytes);
-    }
-    Ok(hex(&hasher.finalize()))
+    let manifest = ground_harness::result_dir::verify(dir)?;
+    Ok(ground_harness::result_dir::sha256_hex(
+        ground_harness::result_dir::manifest_text(&manifest).as_bytes(),
+    ))
 }
 
-fn read_record(dir: &Path) -> Option<StageRecord> {
-    let text = std::fs::read_to_string(dir.join(RECORD)).ok()?;
+fn read_record(path: &Path) -> Option<StageRecord> {
+    let text = std::fs::read_to_string(path).ok()?;
     serde_json::from_str(&text).ok()
 }
 
+/// SHA-256 of a program's binary, computed once per path.
+fn program_digest(path: &Path) -> Result<String, CliError> {
+    static DIGESTS: std::sync::Mutex<Vec<(PathBuf, String)>> = std::sync::Mutex::new(Vec::new());
+    let mut known = DIGESTS
+        .lock()
+        .map_err(|_| CliError::Other("program digests: a thread panicked".into()))?;
+    if let Some((_, digest)) = known.iter().find(|(p, _)| p == path) {
+        return Ok(digest.clone());
+    }
+    let (_, digest) = ground_harness::result_dir::file_sha256(path)?;
+    known.push((path.to_path_buf(), digest.clone()));
+    Ok(digest)
+}
+
 /// The inputs digest of `stage`: fails if a stage it reads has not
-/// finished.
+/// finished or its files no longer match its manifest.
 fn inputs_digest(run: &Run, stage: &Stage) -> Result<String, CliError> {
     let root = run.root.display().to_string();
+    let program = program_digest(&program_path(stage.program)?)?;
     let mut hasher = Sha256::new();
     let mut field = |bytes: &[u8]| {
         hasher.update((bytes.len() as u64).to_le_bytes());
@@ -552,28 +556,28 @@ fn inputs_digest(run: &Run, stage: &Stage) -> Result<String, CliError> {
     }
     field(run.scenario_json.as_bytes());
     field(env!("CARGO_PKG_VERSION").as_bytes());
-    field(SOURCE_REVISION.as_bytes());
+    field(program.as_bytes());
     for read in &stage.reads {
-        let Some(record) = read_record(&run.dir(*read)) else {
-            return Err(CliError::Other(format!(
-                "stage {} reads stage {}, which has not finished (run the pipeline without --stage, or that stage first)",
+        let digest = outputs_digest(&run.dir(*read)).map_err(|e| {
+            CliError::Other(format!(
+                "stage {} reads stage {}, which has no finished result that checks out ({}); run the pipeline without --stage, or that stage first",
                 stage.name.as_str(),
-                read.as_str()
-            )));
-        };
+                read.as_str(),
+                super::chain(&e)
+            ))
+        })?;
         field(read.as_str().as_bytes());
-        field(record.outputs_digest.as_bytes());
+        field(digest.as_bytes());
     }
     Ok(hex(&hasher.finalize()))
 }
 
-/// Whether `stage` is up to date: its record has `inputs` and its files
-/// still have the recorded outputs digest.
+/// Whether `stage` is up to date: its record has `inputs` and its
+/// directory still verifies with the recorded outputs digest.
 fn up_to_date(run: &Run, stage: &Stage, inputs: &str) -> bool {
-    let dir = run.dir(stage.name);
-    read_record(&dir).is_some_and(|record| {
+    read_record(&run.bookkeeping(stage.name, ".json")).is_some_and(|record| {
         record.inputs_digest == inputs
-            && outputs_digest(&dir).is_ok_and(|d| d == record.outputs_digest)
+            && outputs_digest(&run.dir(stage.name)).is_ok_and(|d| d == record.outputs_digest)
     })
 }
 
@@ -615,7 +619,8 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> CliError + '_ {
 
 /// Runs `stage` unless it is up to date (or `force`); with `from_shards`,
 /// merges its N shards (computed by a job array) instead of running its
-/// command.
+/// command. The child writes the stage directory as a result directory:
+/// if it fails, the previous result stays.
 fn run_stage(
     run: &Run,
     stage: &Stage,
@@ -627,44 +632,61 @@ fn run_stage(
         return Ok(Outcome::UpToDate);
     }
     let dir = run.dir(stage.name);
-    let pending = dir.join(PENDING);
+    let shard_dirs: Vec<PathBuf> = match from_shards {
+        Some(count) => {
+            let shards = run.shards_dir(stage.name);
+            let dirs: Vec<PathBuf> = (0..count).map(|k| shards.join(k.to_string())).collect();
+            let missing: Vec<String> = dirs
+                .iter()
+                .filter(|d| !d.is_dir())
+                .map(|d| d.display().to_string())
+                .collect();
+            if !missing.is_empty() {
+                return Err(CliError::Other(format!(
+                    "--from-shards {count}: no shard directory {} (the stage's job array has not finished); stage {} left as it was",
+                    missing.join(", "),
+                    stage.name.as_str()
+                )));
+            }
+            dirs
+        }
+        None => Vec::new(),
+    };
+    let record_path = run.bookkeeping(stage.name, ".json");
+    let pending = run.bookkeeping(stage.name, ".pending");
+    let staging = dir.with_file_name(format!("{}.partial", stage.name.as_str()));
     let resume = stage.resumable
         && from_shards.is_none()
         && !force
+        && staging.is_dir()
         && std::fs::read_to_string(&pending).is_ok_and(|text| text.trim() == inputs);
-    if !resume && dir.exists() {
-        std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
+    if let Some(parent) = pending.parent() {
+        std::fs::create_dir_all(parent).map_err(io(parent))?;
     }
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    let _ = std::fs::remove_file(dir.join(RECORD));
-    std::fs::write(&pending, format!("{inputs}\n")).map_err(io(&pending))?;
+    write_file(&pending, &format!("{inputs}\n"))?;
     let started = Instant::now();
     let mut command_line: Vec<String> = Vec::new();
     if stage.program == Program::Here {
         report::write(run, &dir)?;
         command_line.push("ground pipeline (report)".into());
     } else {
-        let (program, arguments) = match from_shards {
-            Some(count) => {
-                let mut arguments = vec![
-                    "merge".to_string(),
-                    "--out".to_string(),
-                    dir.display().to_string(),
-                ];
-                let shards = run.shards_dir(stage.name);
-                arguments
-                    .extend((0..count).map(|k| shards.join(k.to_string()).display().to_string()));
-                (program_path(Program::Ground)?, arguments)
-            }
-            None => {
-                let mut arguments = stage.arguments.clone();
-                if resume {
-                    arguments.push("--resume".into());
-                }
-                (program_path(stage.program)?, arguments)
-            }
+        let (program, arguments) = if from_shards.is_some() {
+            let mut arguments = vec![
+                "merge".to_string(),
+                "--force".to_string(),
+                "--out".to_string(),
+                dir.display().to_string(),
+            ];
+            arguments.extend(shard_dirs.iter().map(|d| d.display().to_string()));
+            (program_path(Program::Ground)?, arguments)
+        } else {
+            let mut arguments = stage.arguments.clone();
+            // The pipeline owns its stage directories: a stage that is not
+            // up to date replaces its directory once it has finished.
+            arguments.push(if resume { "--resume" } else { "--force" }.into());
+            (program_path(stage.program)?, arguments)
         };
-        let log_path = dir.join(LOG);
+        let log_path = run.bookkeeping(stage.name, ".log");
         let log = std::fs::File::create(&log_path).map_err(io(&log_path))?;
         let log_err = log.try_clone().map_err(io(&log_path))?;
         let status = std::process::Command::new(&program)
@@ -679,7 +701,7 @@ fn run_stage(
             let tail: Vec<&str> = text.lines().rev().take(12).collect();
             let tail: Vec<&str> = tail.into_iter().rev().collect();
             return Err(CliError::Other(format!(
-                "stage {} failed ({status}); its log {}:\n{}",
+                "stage {} failed ({status}); its previous result, if any, is unchanged; its log {}:\n{}",
                 stage.name.as_str(),
                 log_path.display(),
                 tail.join("\n")
@@ -696,12 +718,16 @@ fn run_stage(
         wall_time_s: started.elapsed().as_secs_f64(),
     };
     let text = serde_json::to_string_pretty(&record)
-        .map_err(|e| CliError::Other(format!("stage.json: {e}")))?
+        .map_err(|e| CliError::Other(format!("{}: {e}", record_path.display())))?
         + "\n";
-    ground_harness::results_file::write_atomically(&dir.join(RECORD), &text)
-        .map_err(|(path, source)| CliError::Io { path, source })?;
+    write_file(&record_path, &text)?;
     std::fs::remove_file(&pending).map_err(io(&pending))?;
     Ok(Outcome::Computed)
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
+    ground_harness::results_file::write_atomically(path, text)
+        .map_err(|(path, source)| CliError::Io { path, source })
 }
 
 /// Run `ground pipeline`.
@@ -754,6 +780,15 @@ pub fn run(args: PipelineArgs) -> Result<(), CliError> {
             &format!("1 to {} shards", ground_harness::shard::MAX_SHARDS),
         ));
     }
+    if let Some(count) = args.from_shards
+        && !(1..=ground_harness::shard::MAX_SHARDS).contains(&count)
+    {
+        return Err(super::args::argument(
+            "--from-shards",
+            count,
+            &format!("1 to {} shards", ground_harness::shard::MAX_SHARDS),
+        ));
+    }
     if args.slurm && args.stage.is_some() {
         return Err(CliError::Argument(
             "--slurm submits every stage that is not up to date; --stage runs one (they do not go together)".into(),
@@ -766,7 +801,23 @@ pub fn run(args: PipelineArgs) -> Result<(), CliError> {
     std::fs::create_dir_all(&base).map_err(io(&base))?;
     let base = base.canonicalize().map_err(io(&base))?;
     let root = base.join(&args.run);
-    std::fs::create_dir_all(&root).map_err(io(&root))?;
+    // One pipeline a run; --stage jobs share the run and hold their stage.
+    let _run_lock = DirLock::acquire(
+        &base.join(format!("{}.lock", args.run)),
+        &root,
+        args.stage.is_none(),
+    )?;
+    std::fs::create_dir_all(root.join(BOOKKEEPING)).map_err(io(&root))?;
+    let _stage_lock = match args.stage {
+        Some(stage) => Some(DirLock::acquire(
+            &root
+                .join(BOOKKEEPING)
+                .join(format!("{}.lock", stage.as_str())),
+            &root.join(stage.as_str()),
+            true,
+        )?),
+        None => None,
+    };
     let run = Run {
         // A Slurm job gets its CPUs, not the node's: every stage is told.
         stages: plan(

@@ -47,6 +47,10 @@ pub struct PropagateArgs {
     /// Output directory (default out/propagate).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Run `ground propagate`.
@@ -109,7 +113,7 @@ pub fn run(args: PropagateArgs) -> Result<(), CliError> {
         ));
     }
     let trajectory = propagator.propagate(&request)?;
-    let mut report = Report::new(args.out.as_deref(), "propagate")?;
+    let mut report = Report::new(args.out.as_deref(), "propagate", "ground propagate", args.force)?;
     write_trajectory(&mut report, &propagator, &trajectory)?;
     write_events(&mut report, &units, &trajectory)?;
     plot(&mut report, &propagator, &trajectory)?;

@@ -31,12 +31,16 @@ pub struct FitArgs {
     /// Output directory (default out/rocks).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Run a rocks command.
 pub fn run(command: RocksCommand) -> Result<(), CliError> {
     let RocksCommand::Fit(args) = command;
-    let mut report = Report::new(args.out.as_deref(), "rocks")?;
+    let mut report = Report::new(args.out.as_deref(), "rocks", "ground rocks fit", args.force)?;
     let header = [
         "shape",
         "b_over_a",
@@ -91,9 +95,11 @@ pub fn run(command: RocksCommand) -> Result<(), CliError> {
         ]);
     }
     report.csv("rock_fits.csv", header, rows)?;
+    let target = report.target().to_path_buf();
+    report.commit()?;
     println!(
         "scenarios carry the method-of-moments values (see rocks::reference); files in {}",
-        report.root().display()
+        target.display()
     );
     Ok(())
 }

@@ -30,6 +30,9 @@ pub struct MergeArgs {
     /// Worker threads for what the merge computes (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Replace whatever --out holds once the merge has finished.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// A shard of the current command's run, from `--shard`, with its record.
@@ -64,10 +67,13 @@ impl ShardRun {
         Ok(ShardRun { record })
     }
 
-    /// Marks the shard complete and says so on stdout.
-    pub fn finish(mut self, report: &Report) -> Result<(), CliError> {
+    /// Marks the shard complete, puts its directory in place and says so
+    /// on stdout.
+    pub fn finish(mut self, report: Report) -> Result<(), CliError> {
         self.record.complete = true;
         self.record.write(report.root()).map_err(shard_error)?;
+        let target = report.target().to_path_buf();
+        report.commit()?;
         let [start, end] = self.record.items;
         println!(
             "shard {} of `ground {}`: {} {start}..{end} of {} done in {}; combine the shards with `ground merge --out DIR SHARD_DIR...`",
@@ -75,7 +81,7 @@ impl ShardRun {
             self.record.command,
             self.record.item_name,
             self.record.total_items,
-            report.root().display()
+            target.display()
         );
         Ok(())
     }
@@ -235,6 +241,9 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
         argv.push("--threads".into());
         argv.push(threads.to_string());
     }
+    if args.force {
+        argv.push("--force".into());
+    }
     let cli = Cli::try_parse_from(&argv).map_err(|e| {
         CliError::Other(format!(
             "the shards' command line `{}` no longer parses: {}",
@@ -284,6 +293,9 @@ fn merge_with_hil_sim(args: &MergeArgs) -> Result<(), CliError> {
     }
     if let Some(threads) = args.threads {
         command.arg("--threads").arg(threads.to_string());
+    }
+    if args.force {
+        command.arg("--force");
     }
     command.args(&args.shards);
     let status = command.status().map_err(|e| {

@@ -19,6 +19,7 @@ use ground_harness::analyses::flight_tables::{
 use ground_harness::analyses::gamma_map::{
     MapDirectory, SURFACE_MODELS, surface_from_name, surface_name,
 };
+use ground_harness::table_directory::check_provenance;
 use ground_harness::valid_range::inputs as ranges;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -114,6 +115,10 @@ pub struct BuildArgs {
     /// Output directory (default tables/data/<scenario>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -134,18 +139,7 @@ pub fn run(command: TablesCommand) -> Result<(), CliError> {
     }
 }
 
-/// File stem of a decision point's tables.
-pub fn point_name(point: DecisionPoint) -> &'static str {
-    match point {
-        DecisionPoint::Deployment => "deployment",
-        DecisionPoint::Braking => "braking",
-    }
-}
-
-/// The provenance sidecar of an image: `x.bin` → `x.prov.json`.
-pub fn provenance_path(image: &Path) -> PathBuf {
-    image.with_extension("prov.json")
-}
+pub use ground_harness::table_directory::{point_file_name as point_name, provenance_path};
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> CliError + '_ {
     move |source| CliError::Io {
@@ -285,7 +279,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
         bar.finish_and_clear();
         built.push(surrogate);
     }
-    let mut report = Report::new(Some(&out), "tables")?;
+    let mut report = Report::new(Some(&out), "tables", "ground tables build", args.force)?;
     let design_digest = hex(&Sha256::digest(&design.bytes));
     let command_line: Vec<String> = std::env::args().collect();
     let scenario_json = serde_json::to_value(&scenario).unwrap_or(serde_json::Value::Null);
@@ -432,18 +426,27 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
                 source.display()
             ))
         })?;
-        let record_path = PathBuf::from(format!("{}.provenance.json", source.display()));
-        let record_text = std::fs::read_to_string(&record_path).map_err(io(&record_path))?;
-        let (header, _) = tables::decode::<tables::SettleBoundaryTable>(&image)
+        let record_path = provenance_path(&source);
+        let header = tables::decode::<tables::SettleBoundaryTable>(&image)
+            .map(|(header, _)| header)
             .map_err(|e| CliError::Argument(format!("--map: {}: {e}", source.display())))?;
-        let digest: [u8; 32] = Sha256::digest(record_text.as_bytes()).into();
-        if digest != header.meta.provenance_digest {
+        if header.meta.table_id != model_surface.id() {
             return Err(CliError::Argument(format!(
-                "--map: {} does not match its provenance record {}",
+                "--map: {} holds the settle boundary of slot {}, not of {} (slot {})",
                 source.display(),
-                record_path.display()
+                header.meta.table_id,
+                surface_name(model_surface),
+                model_surface.id()
             )));
         }
+        let record = check_provenance(&source, &header, &record_path)
+            .map_err(|e| CliError::Argument(format!("--map: {e}")))?;
+        let record_text = String::from_utf8(record).map_err(|_| {
+            CliError::Argument(format!(
+                "--map: {}: not UTF-8 text",
+                record_path.display()
+            ))
+        })?;
         let name = format!("settle_boundary_{}.bin", surface_name(model_surface));
         write_image(
             &mut report,
@@ -456,7 +459,6 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
         )?;
         summary_rows.push((name, image.len(), 0));
     }
-    report.json("manifest.json", &manifest)?;
     let mut md = Markdown::new();
     md.title("Flight tables");
     md.line(format!(
@@ -519,7 +521,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
         md.table(&table);
     }
     md.line("Each image's header carries the SHA-256 of its `.prov.json` record (scenario, design file digest, source revision, command line, seeds, levels, error budget, creation time; `SOURCE_DATE_EPOCH` fixes the time). `ground tables show FILE` prints an image and checks the match.");
-    report.finish(&md.finish())
+    report.finish_with(&md.finish(), serde_json::json!({ "tables": manifest }))
 }
 
 fn encode<T: tables::TablePayload>(
@@ -533,8 +535,10 @@ fn encode<T: tables::TablePayload>(
     Ok(image)
 }
 
-/// The text of `ground tables show`.
-pub fn describe(file: &Path) -> Result<String, CliError> {
+/// The text of `ground tables show`, and whether the image checks out:
+/// its provenance record beside it hashes to the header's digest and, in
+/// a result directory, the image matches the directory's manifest.
+pub fn describe(file: &Path) -> Result<(String, Result<(), String>), CliError> {
     let image = std::fs::read(file).map_err(io(file))?;
     let invalid = |e: tables::TableError| CliError::Argument(format!("{}: {e}", file.display()));
     let header = tables::decode_header(&image).map_err(invalid)?;
@@ -594,30 +598,43 @@ pub fn describe(file: &Path) -> Result<String, CliError> {
             );
         }
     }
-    let candidates = [
-        provenance_path(file),
-        PathBuf::from(format!("{}.provenance.json", file.display())),
-    ];
-    match candidates.iter().find(|p| p.exists()) {
-        Some(record) => {
-            let bytes = std::fs::read(record).map_err(io(record))?;
-            let digest: [u8; 32] = Sha256::digest(&bytes).into();
-            if digest == header.meta.provenance_digest {
-                text += &format!("provenance: {} matches\n", record.display());
-            } else {
+    let record = provenance_path(file);
+    let mut verdict = Ok(());
+    if record.exists() {
+        match check_provenance(file, &header, &record) {
+            Ok(_) => text += &format!("provenance: {} matches\n", record.display()),
+            Err(e) => {
+                let digest = std::fs::read(&record)
+                    .map(|b| hex(&Sha256::digest(&b)))
+                    .unwrap_or_default();
                 text += &format!(
-                    "provenance: {} DOES NOT MATCH (its SHA-256 is {})\n",
-                    record.display(),
-                    hex(&digest)
+                    "provenance: {} DOES NOT MATCH (its SHA-256 is {digest})\n",
+                    record.display()
                 );
+                verdict = Err(e.to_string());
             }
         }
-        None => text += "provenance: no record beside the image\n",
+    } else {
+        text += &format!("provenance: no record beside the image ({})\n", record.display());
+        verdict = Err(format!(
+            "{}: no provenance record beside the image ({})",
+            file.display(),
+            record.display()
+        ));
     }
-    Ok(text)
+    match ground_harness::result_dir::verify_file(file) {
+        Ok(Some(_)) => text += "manifest: the image matches its directory's manifest.json\n",
+        Ok(None) => {}
+        Err(e) => {
+            text += &format!("manifest: {e}\n");
+            verdict = verdict.and(Err(e.to_string()));
+        }
+    }
+    Ok((text, verdict))
 }
 
 fn run_show(file: &Path) -> Result<(), CliError> {
-    print!("{}", describe(file)?);
-    Ok(())
+    let (text, verdict) = describe(file)?;
+    print!("{text}");
+    verdict.map_err(CliError::Other)
 }

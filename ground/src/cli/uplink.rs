@@ -6,6 +6,7 @@
 
 use super::CliError;
 use super::args::argument;
+use ground_harness::table_directory::TableDirectory;
 use ground_harness::uplink::{
     FrameLink, Session, UplinkSettings, encode_uploads, serial_link, tcp_link,
 };
@@ -101,36 +102,56 @@ fn images(args: &ImageArgs) -> Result<Vec<(PathBuf, Vec<u8>)>, CliError> {
             &format!("1 to {}", fsw_core::link::MAX_CHUNK_LEN),
         ));
     }
-    let mut paths = args.images.clone();
-    if let Some(dir) = &args.tables {
-        let manifest_path = dir.join("manifest.json");
-        let text = std::fs::read_to_string(&manifest_path).map_err(|e| {
-            CliError::Argument(format!("--tables {}: {e}", manifest_path.display()))
+    let mut images = Vec::new();
+    for path in &args.images {
+        let image = read(path)?;
+        tables::decode_header(&image).map_err(|e| {
+            CliError::Argument(format!("{}: not a table image: {e}", path.display()))
         })?;
-        let manifest: Vec<serde_json::Value> = serde_json::from_str(&text).map_err(|e| {
-            CliError::Argument(format!("--tables {}: {e}", manifest_path.display()))
-        })?;
-        for entry in manifest {
-            if let Some(file) = entry["file"].as_str() {
-                paths.push(dir.join(file));
-            }
-        }
+        images.push((path.clone(), image));
     }
-    if paths.is_empty() {
+    if let Some(dir) = &args.tables {
+        // Every image checked against the directory's manifest, its slot
+        // and its provenance before a byte is sent.
+        let set = TableDirectory::read(dir)
+            .map_err(|e| CliError::Argument(format!("--tables {}: {e}", dir.display())))?;
+        images.extend(set.files.into_iter().map(|f| (dir.join(&f.name), f.image)));
+    }
+    if images.is_empty() {
         return Err(CliError::Argument(
             "no images: give image files or --tables DIR".into(),
         ));
     }
-    paths
-        .into_iter()
-        .map(|p| {
-            let image = read(&p)?;
-            tables::decode_header(&image).map_err(|e| {
-                CliError::Argument(format!("{}: not a table image: {e}", p.display()))
-            })?;
-            Ok((p, image))
-        })
-        .collect()
+    Ok(images)
+}
+
+/// The largest reply timeout (10 minutes).
+const MAX_TIMEOUT_MS: u64 = 600_000;
+/// The most attempts per command.
+const MAX_ATTEMPTS: u32 = 100;
+
+/// The link settings of `args`, each flag checked.
+fn settings(args: &SendArgs) -> Result<UplinkSettings, CliError> {
+    if !(1..=MAX_TIMEOUT_MS).contains(&args.timeout_ms) {
+        return Err(argument(
+            "--timeout-ms",
+            args.timeout_ms,
+            &format!("1 to {MAX_TIMEOUT_MS} ms"),
+        ));
+    }
+    if !(1..=MAX_ATTEMPTS).contains(&args.attempts) {
+        return Err(argument(
+            "--attempts",
+            args.attempts,
+            &format!("1 to {MAX_ATTEMPTS} attempts per command"),
+        ));
+    }
+    Ok(UplinkSettings {
+        chunk_len: args.images.chunk_len,
+        timeout: Duration::from_millis(args.timeout_ms),
+        attempts: args.attempts,
+        drain: Duration::from_millis(5),
+    })
 }
 
 fn encode(args: &EncodeArgs) -> Result<(), CliError> {
@@ -138,10 +159,8 @@ fn encode(args: &EncodeArgs) -> Result<(), CliError> {
     let bytes: Vec<Vec<u8>> = images.iter().map(|(_, i)| i.clone()).collect();
     let stream = encode_uploads(&bytes, args.images.chunk_len)
         .map_err(|e| CliError::Other(e.to_string()))?;
-    std::fs::write(&args.out, &stream).map_err(|source| CliError::Io {
-        path: args.out.clone(),
-        source,
-    })?;
+    ground_harness::results_file::write_bytes_atomically(&args.out, &stream)
+        .map_err(|(path, source)| CliError::Io { path, source })?;
     let frames = stream.iter().filter(|&&b| b == 0).count();
     println!(
         "{} images, {} frames, {} bytes in {}",
@@ -159,12 +178,7 @@ fn session_run<L: FrameLink>(
     images: &[(PathBuf, Vec<u8>)],
     verify: bool,
 ) -> Result<(), CliError> {
-    let settings = UplinkSettings {
-        chunk_len: args.images.chunk_len,
-        timeout: Duration::from_millis(args.timeout_ms.max(1)),
-        attempts: args.attempts.max(1),
-        drain: Duration::from_millis(5),
-    };
+    let settings = settings(args)?;
     let quiet = args.quiet;
     let mut log = |line: &str| {
         if !quiet {
@@ -180,11 +194,10 @@ fn session_run<L: FrameLink>(
         }
         .map_err(|e| CliError::Other(format!("{}: {e}", path.display())))?;
         println!(
-            "{} {}: {:?} id {} ({} bytes)",
+            "{} {}: {} ({} bytes)",
             if verify { "verified" } else { "uploaded" },
             path.display(),
-            key.kind,
-            key.table_id,
+            ground_harness::uplink::slot_words(key),
             image.len()
         );
     }
@@ -194,8 +207,8 @@ fn session_run<L: FrameLink>(
 }
 
 fn send(args: &SendArgs, verify: bool) -> Result<(), CliError> {
+    let timeout = settings(args)?.timeout;
     let images = images(&args.images)?;
-    let timeout = Duration::from_millis(args.timeout_ms.max(1));
     match (&args.tcp, &args.serial) {
         (Some(address), None) => {
             let mut link = tcp_link(address, timeout)

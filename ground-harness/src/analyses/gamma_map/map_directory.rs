@@ -96,9 +96,10 @@ fn optional_number(field: Option<&str>) -> Result<Option<f64>, String> {
 }
 
 impl MapDirectory {
-    /// Reads the map in `directory`; every file error names the file and
-    /// the line.
+    /// Reads the map in `directory`, a finished run whose files match its
+    /// manifest; every file error names the file and the line.
     pub fn read(directory: &Path) -> Result<MapDirectory, GammaMapError> {
+        crate::result_dir::verify(directory)?;
         let spec_path = directory.join(SPEC_FILE);
         let text = std::fs::read_to_string(&spec_path).map_err(io_error(&spec_path))?;
         let spec: SpecFile = serde_json::from_str(&text).map_err(|e| {

@@ -42,6 +42,10 @@ pub struct AccuracyArgs {
     /// Output directory (default out/nci-accuracy).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -57,7 +61,7 @@ pub fn run(args: &AccuracyArgs) -> Result<(), CliError> {
     let (scenario, trajectory) = trajectory(&args.scenario, &args.trajectory)?;
     let outputs = STATE_LEN * trajectory.output_times().len();
     check_storage("--mc-samples", args.mc_samples, outputs)?;
-    let mut report = Report::new(args.out.as_deref(), "nci-accuracy")?;
+    let mut report = Report::new(args.out.as_deref(), "nci-accuracy", "ground nci accuracy", args.force)?;
     let bars = Bars::new(args.quiet);
     let config = AccuracyConfig {
         level: args.level,

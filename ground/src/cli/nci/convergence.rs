@@ -55,6 +55,10 @@ pub struct ConvergenceArgs {
     /// Output directory (default out/nci-convergence).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace whatever --out holds (a foreign directory, another
+    /// command's result) once this run has finished.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -148,7 +152,7 @@ pub fn run(args: &ConvergenceArgs) -> Result<(), CliError> {
     let grid_nodes = SparseGrid::new(trajectory.inputs().len(), args.level)
         .map(|g| g.len())
         .unwrap_or(0);
-    let mut report = Report::new(args.out.as_deref(), "nci-convergence")?;
+    let mut report = Report::new(args.out.as_deref(), "nci-convergence", "ground nci convergence", args.force)?;
     let bars = Bars::new(args.quiet);
     let config = ConvergenceConfig {
         probes,

@@ -190,7 +190,7 @@ fn markdown(run: &Run, mode: Figures) -> String {
         if stage == StageName::Report {
             continue;
         }
-        match read_record(&run.dir(stage)) {
+        match read_record(&run.bookkeeping(stage, ".json")) {
             Some(record) => {
                 let _ = writeln!(
                     md,
@@ -242,7 +242,12 @@ th{background:#eee}td{font-variant-numeric:tabular-nums}img{max-width:100%;borde
 pre{background:#f6f6f6;padding:.8em;overflow-x:auto;font-size:.85em}code{background:#f3f3f3}";
 
 /// Writes `report.md` and `report.html` into `dir`.
-pub(super) fn write(run: &Run, dir: &Path) -> Result<(), CliError> {
+pub(super) fn write(run: &Run, target: &Path) -> Result<(), CliError> {
+    let result = ground_harness::result_dir::ResultDir::begin(
+        target,
+        ground_harness::result_dir::Request::replaceable("ground pipeline (report)", true),
+    )?;
+    let dir = result.path();
     let linked = markdown(run, Figures::Linked);
     let path = dir.join("report.md");
     std::fs::write(&path, &linked).map_err(|source| CliError::Io { path, source })?;
@@ -260,5 +265,7 @@ pub(super) fn write(run: &Run, dir: &Path) -> Result<(), CliError> {
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>Landing analysis {run_name}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{body}</body>\n</html>\n"
     );
     let path = dir.join("report.html");
-    std::fs::write(&path, html).map_err(|source| CliError::Io { path, source })
+    std::fs::write(&path, html).map_err(|source| CliError::Io { path, source })?;
+    result.commit(serde_json::Value::Null)?;
+    Ok(())
 }
