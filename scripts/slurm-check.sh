@@ -149,7 +149,7 @@ wait_done "$report_job" 600
 # report aside, which shows the stages' wall times).
 digests() {
     for stage in maps min-speed design-point design-robust validation tables sil; do
-        echo "$stage $(sed -n 's/.*"outputs_digest": "\([0-9a-f]*\)".*/\1/p' "$work/pipeline/slurm/$stage/stage.json")"
+        echo "$stage $(sed -n 's/.*"outputs_digest": "\([0-9a-f]*\)".*/\1/p' "$work/pipeline/slurm/pipeline/$stage.json")"
     done
 }
 digests > "$work/digests-slurm.txt"

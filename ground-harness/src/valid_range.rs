@@ -188,6 +188,11 @@ pub mod inputs {
     pub const IMPACT_ANGLE_SIGMA_DEG: ValidRange = ValidRange::closed(0.0, 180.0, "deg");
     /// `--samples`: the largest sample count of one campaign.
     pub const MAX_SAMPLES: u64 = 100_000_000;
+    /// A distance limit of the flight limits (miss, footprint): positive,
+    /// up to 10 km.
+    pub const LIMIT_DISTANCE_M: ValidRange = ValidRange::open_closed(0.0, 10_000.0, "m");
+    /// An impact-angle limit of the flight limits: positive, below 90°.
+    pub const LIMIT_ANGLE_DEG: ValidRange = ValidRange::open(0.0, 90.0, "deg");
     /// A fraction or probability.
     pub const FRACTION: ValidRange = ValidRange::closed(0.0, 1.0, "");
     /// A safety factor.

@@ -17,7 +17,7 @@ const DETERMINISTIC: [&str; 8] = [
     "check_final_positions.csv",
     "settle_boundary.csv",
     "settle_boundary_smooth.bin",
-    "settle_boundary_smooth.bin.provenance.json",
+    "settle_boundary_smooth.prov.json",
     "settle_boundary_nominal-rocks.bin",
 ];
 

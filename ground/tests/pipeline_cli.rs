@@ -89,8 +89,9 @@ fn stages_are_cached_and_rerun_downstream_of_a_change() {
     let first = pipeline(&out, &[]);
     assert_eq!(computed(&first), STAGES, "{first}");
     for stage in STAGES {
-        let record = out.join("test").join(stage).join("stage.json");
+        let record = out.join("test/pipeline").join(format!("{stage}.json"));
         assert!(record.exists(), "{}", record.display());
+        ground_harness::result_dir::verify(&out.join("test").join(stage)).unwrap();
     }
     let report = out.join("test/report");
     test_support::assert_files(&report, &["report.md", "report.html"]);
@@ -106,30 +107,37 @@ fn stages_are_cached_and_rerun_downstream_of_a_change() {
 
     // A stage cut short (no record): it runs again; its files come out the
     // same, so nothing downstream of it does.
-    std::fs::remove_file(out.join("test/tables/stage.json")).unwrap();
+    std::fs::remove_file(out.join("test/pipeline/tables.json")).unwrap();
     let cut = pipeline(&out, &["--sil-samples", "6"]);
     assert_eq!(computed(&cut), ["tables"], "{cut}");
 
-    // A run interrupted inside the maps stage: its record gone, its
-    // pending marker there, cells.csv cut after a few rows. The stage
-    // resumes (the log says how many cells it kept), its files come out
-    // the same, and nothing below it runs.
+    // A run interrupted inside the maps stage (after the maps' inputs
+    // changed): its record gone, its pending marker there, and the map's
+    // staging directory holding its spec and cells.csv cut after a few
+    // rows, as a killed run leaves them. The stage resumes (the log says
+    // how many cells it kept), its files come out the same, and nothing
+    // below it runs.
     let maps = out.join("test/maps");
+    let book = out.join("test/pipeline");
     let record: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(maps.join("stage.json")).unwrap()).unwrap();
-    std::fs::remove_file(maps.join("stage.json")).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(book.join("maps.json")).unwrap()).unwrap();
+    std::fs::remove_file(book.join("maps.json")).unwrap();
     std::fs::write(
-        maps.join("stage.pending"),
+        book.join("maps.pending"),
         format!("{}\n", record["inputs_digest"].as_str().unwrap()),
     )
     .unwrap();
+    let partial = out.join("test/maps.partial");
+    std::fs::create_dir(&partial).unwrap();
+    std::fs::copy(maps.join("spec.json"), partial.join("spec.json")).unwrap();
     let cells = std::fs::read_to_string(maps.join("cells.csv")).unwrap();
     let cut: String = cells.lines().take(6).map(|l| format!("{l}\n")).collect();
-    std::fs::write(maps.join("cells.csv"), cut).unwrap();
+    std::fs::write(partial.join("cells.csv"), cut).unwrap();
     let resumed = pipeline(&out, &["--sil-samples", "6"]);
     assert_eq!(computed(&resumed), ["maps"], "{resumed}");
-    let log = std::fs::read_to_string(maps.join("stage.log")).unwrap();
+    let log = std::fs::read_to_string(book.join("maps.log")).unwrap();
     assert!(log.contains("5 cells resumed from cells.csv"), "{log}");
+    assert!(!partial.exists());
 
     // An altered result file: that stage is recomputed.
     let csv = out.join("test/validation/summary.md");

@@ -19,6 +19,7 @@ use fsw_core::HostStore;
 
 use fsw_core::{Decision, DecisionPoint, DecisionWorkspace, Reasons, decide};
 use ground_harness::analyses::design::validate::{Validation, ValidationConfig};
+use ground_harness::analyses::design::file::DesignFile;
 use ground_harness::analyses::design::{DecisionVector, DesignProblem};
 use ground_harness::analyses::flight_tables::{FlightModel, FlightTableConfig, NavigationDraws};
 use ground_harness::contact::{DrawKey, OutcomeKind};
@@ -50,13 +51,6 @@ pub enum SilError {
     /// The upload failed.
     #[error(transparent)]
     Uplink(#[from] ground_harness::uplink::UplinkError),
-}
-
-fn file_error(path: &Path, message: impl std::fmt::Display) -> SilError {
-    SilError::File {
-        path: path.to_path_buf(),
-        message: message.to_string(),
-    }
 }
 
 /// The flight tables of a directory (`manifest.json` of `ground tables
@@ -862,32 +856,9 @@ pub fn design_of(
     path: &Path,
     scenario: &ground_harness::scenario::Scenario,
 ) -> Result<(DesignProblem, DecisionVector, Vec<u8>), SilError> {
-    let bytes = std::fs::read(path).map_err(|e| file_error(path, e))?;
-    let value: serde_json::Value =
-        serde_json::from_slice(&bytes).map_err(|e| file_error(path, e))?;
-    if value["format"] != "ground-design" {
-        return Err(file_error(path, "not a design file"));
-    }
-    if serde_json::to_value(scenario).ok().as_ref() != Some(&value["scenario"]) {
-        return Err(file_error(
-            path,
-            "designed in another scenario than the one given (--scenario)",
-        ));
-    }
-    let decision: DecisionVector = serde_json::from_value(value["decision"].clone())
-        .map_err(|e| file_error(path, format!("decision: {e}")))?;
-    let number = |pointer: &str| {
-        value
-            .pointer(pointer)
-            .and_then(serde_json::Value::as_f64)
-            .ok_or_else(|| file_error(path, format!("{pointer} missing")))
-    };
-    let problem = DesignProblem::new(
-        scenario,
-        Some(number("/deployment/distance_m")?),
-        number("/target/latitude_deg")?,
-        number("/target/longitude_deg")?,
-        number("/window_h").unwrap_or(12.0),
-    )?;
-    Ok((problem, decision, bytes))
+    let design = DesignFile::read(path).map_err(|e| SilError::Inconsistent(e.to_string()))?;
+    let problem = design
+        .problem(scenario)
+        .map_err(|e| SilError::Inconsistent(e.to_string()))?;
+    Ok((problem, design.decision, design.bytes))
 }

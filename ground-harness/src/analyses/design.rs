@@ -27,6 +27,7 @@
 //! - [`point`]: the point design, found by single shooting backwards from
 //!   the crater.
 
+pub mod file;
 pub mod point;
 pub mod robust;
 pub mod solver;

@@ -55,6 +55,7 @@ use crate::propagation::{
 };
 use crate::scenario::{RockModel, Scenario, ScenarioError};
 use crate::uncertainty::{DimorphosGravityUncertainty, UncertaintyError};
+use crate::valid_range::format_number;
 use crate::units::Units;
 use crate::valid_range::{ValidRange, inputs as range};
 use nalgebra::DMatrix;
@@ -170,7 +171,12 @@ pub fn regular_axis(
 ) -> Result<Vec<f64>, GammaMapError> {
     let bad = |expected: &str| GammaMapError::Parameter {
         name,
-        value: format!("{start}..{stop} step {step}"),
+        value: format!(
+            "{}..{} step {}",
+            format_number(start),
+            format_number(stop),
+            format_number(step)
+        ),
         expected: expected.into(),
     };
     if !(start.is_finite() && stop.is_finite() && step.is_finite()) {

@@ -18,10 +18,34 @@ pub fn check_flag(flag: &str, value: f64, range: ValidRange) -> Result<f64, CliE
     })
 }
 
-/// A flag error: `FLAG VALUE: expected …`.
-pub fn argument(flag: &str, value: impl std::fmt::Display, expected: &str) -> CliError {
-    CliError::Argument(format!("{flag} {value}: expected {expected}"))
+/// A flag error: `FLAG VALUE: expected …`, numbers written compactly
+/// (`1e-300`, not three hundred digits).
+pub fn argument(flag: &str, value: impl FlagValue, expected: &str) -> CliError {
+    CliError::Argument(format!("{flag} {}: expected {expected}", value.flag_text()))
 }
+
+/// A flag's value as an error message shows it.
+pub trait FlagValue {
+    /// The value's text.
+    fn flag_text(&self) -> String;
+}
+
+impl FlagValue for f64 {
+    fn flag_text(&self) -> String {
+        format_number(*self)
+    }
+}
+
+macro_rules! flag_value_as_displayed {
+    ($($t:ty),*) => {$(
+        impl FlagValue for $t {
+            fn flag_text(&self) -> String {
+                self.to_string()
+            }
+        }
+    )*};
+}
+flag_value_as_displayed!(u16, u32, u64, usize, i32, i64, &str, String, &String);
 
 /// How many threads `--threads` may ask for: four per hardware thread.
 pub fn max_threads() -> usize {

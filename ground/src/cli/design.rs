@@ -28,7 +28,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// Version of the design file's format.
-pub const DESIGN_FILE_VERSION: u32 = 1;
+pub use ground_harness::analyses::design::file::DESIGN_FILE_VERSION;
 
 /// `ground design` commands.
 #[derive(Debug, clap::Subcommand)]
@@ -550,61 +550,16 @@ fn refuse_overwriting(
     Ok(())
 }
 
-/// A design file read back: its kind, decision vector, target and
-/// deployment distance, and the scenario it was made in.
-pub(super) struct DesignFile {
-    pub(super) path: PathBuf,
-    pub(super) kind: String,
-    pub(super) decision: DecisionVector,
-    latitude_deg: f64,
-    longitude_deg: f64,
-    deployment_distance_m: f64,
-    window_h: f64,
-    scenario: serde_json::Value,
-    predicted: Option<ground_harness::analyses::design::robust::LandingStatistics>,
-    /// The whole document.
-    pub(super) document: serde_json::Value,
-    /// Its bytes.
-    pub(super) bytes: Vec<u8>,
-}
+pub(super) use ground_harness::analyses::design::file::DesignFile;
 
-pub(super) fn read_design(path: &std::path::Path) -> Result<DesignFile, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let bad = |what: &str| CliError::Other(format!("{}: {what}", path.display()));
-    let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| bad(&format!("not JSON: {e}")))?;
-    if value["format"] != "ground-design" {
-        return Err(bad("not a design file (format is not \"ground-design\")"));
-    }
-    if value["version"] != DESIGN_FILE_VERSION {
-        return Err(bad(&format!(
-            "design file version {} (this ground reads {DESIGN_FILE_VERSION})",
-            value["version"]
-        )));
-    }
-    let decision: DecisionVector = serde_json::from_value(value["decision"].clone())
-        .map_err(|e| bad(&format!("decision: {e}")))?;
-    let number = |pointer: &str| {
-        value
-            .pointer(pointer)
-            .and_then(serde_json::Value::as_f64)
-            .ok_or_else(|| bad(&format!("{pointer} missing or not a number")))
-    };
-    Ok(DesignFile {
-        path: path.to_path_buf(),
-        kind: value["kind"].as_str().unwrap_or("?").to_string(),
-        decision,
-        latitude_deg: number("/target/latitude_deg")?,
-        longitude_deg: number("/target/longitude_deg")?,
-        deployment_distance_m: number("/deployment/distance_m")?,
-        window_h: number("/window_h").unwrap_or(12.0),
-        scenario: value["scenario"].clone(),
-        predicted: serde_json::from_value(value["predicted"]["statistics"].clone()).ok(),
-        document: value.clone(),
-        bytes: text.as_bytes().to_vec(),
+/// The design file at `path`, given by `flag`, every value checked
+/// (errors name the flag, the file and the field).
+pub(super) fn read_design(flag: &str, path: &std::path::Path) -> Result<DesignFile, CliError> {
+    DesignFile::read(path).map_err(|e| {
+        let text = super::chain(&e);
+        let prefix = format!("{}: ", path.display());
+        let text = text.strip_prefix(&prefix).unwrap_or(&text);
+        CliError::Argument(format!("{flag} {}: {text}", path.display()))
     })
 }
 
@@ -613,20 +568,9 @@ pub(super) fn problem_of(
     design: &DesignFile,
     scenario: &ground_harness::scenario::Scenario,
 ) -> Result<DesignProblem, CliError> {
-    if serde_json::to_value(scenario).ok().as_ref() != Some(&design.scenario) {
-        return Err(CliError::Argument(format!(
-            "--scenario: {} was designed in another scenario (compare its \"scenario\" with `ground scenario show`)",
-            design.path.display()
-        )));
-    }
-    DesignProblem::new(
-        scenario,
-        Some(design.deployment_distance_m),
-        design.latitude_deg,
-        design.longitude_deg,
-        design.window_h,
-    )
-    .map_err(design_error)
+    design
+        .problem(scenario)
+        .map_err(|e| CliError::Argument(super::chain(&e)))
 }
 
 /// The decision vector's variables with their names and units, and the
@@ -652,7 +596,7 @@ fn decision_rows(table: &mut Table, u: &DecisionVector) {
 
 fn run_robust(args: RobustArgs) -> Result<(), CliError> {
     let scenario = args.scenario.load()?;
-    let point = read_design(&args.point)?;
+    let point = read_design("--point", &args.point)?;
     let problem = problem_of(&point, &scenario)?;
     if !(1..=MAX_CHAIN_SAMPLES).contains(&args.samples) {
         return Err(argument(
@@ -913,7 +857,7 @@ fn validate_or_merge(
     let designs: Vec<DesignFile> = args
         .designs
         .iter()
-        .map(|p| read_design(p))
+        .map(|p| read_design("--designs", p))
         .collect::<Result<_, _>>()?;
     let total = designs.len() as u64 * SURFACE_MODELS.len() as u64 * args.samples;
     if args.work_items {

@@ -14,6 +14,7 @@ use ground_harness::analyses::min_velocity::{
     SpeedResult, Touchdown, TouchdownResult,
 };
 use ground_harness::propagation::LandingCondition;
+use ground_harness::valid_range::format_number;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -142,9 +143,21 @@ fn axis(
     inclusive: bool,
 ) -> Result<Vec<f64>, CliError> {
     if !(step.is_finite() && step > 0.0) {
-        return Err(argument(flag, step, "a positive step"));
+        return Err(argument(flag, format_number(step), "a positive step"));
     }
-    let count = ((stop - start) / step + 1e-9).floor() as usize;
+    // The count is checked before anything is allocated.
+    let intervals = ((stop - start) / step + 1e-9).floor();
+    if !(intervals < MAX_AXIS_POINTS as f64) {
+        return Err(argument(
+            flag,
+            format_number(step),
+            &format!(
+                "a step giving at most {} points",
+                format_count(MAX_AXIS_POINTS)
+            ),
+        ));
+    }
+    let count = intervals as usize;
     let mut values: Vec<f64> = (0..=count).map(|k| start + step * k as f64).collect();
     if !inclusive
         && values
@@ -153,10 +166,41 @@ fn axis(
     {
         values.pop();
     }
-    if values.len() > 100_000 {
-        return Err(argument(flag, step, "a step giving at most 100,000 points"));
-    }
     Ok(values)
+}
+
+/// The most points of one axis of a map.
+const MAX_AXIS_POINTS: usize = 100_000;
+/// The most points of one map (rows × columns), checked before its rows
+/// are built.
+const MAX_MAP_POINTS: usize = 1_000_000;
+
+/// `n` with thousands separators.
+fn format_count(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (k, c) in digits.chars().enumerate() {
+        if k > 0 && (digits.len() - k).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// Refuses a map of more than [`MAX_MAP_POINTS`] points, naming both step
+/// flags.
+fn check_map_size(rows: usize, columns: usize, flags: &str) -> Result<(), CliError> {
+    if rows.saturating_mul(columns) > MAX_MAP_POINTS {
+        return Err(CliError::Argument(format!(
+            "{flags}: {} × {} = {} points; expected at most {} points a map",
+            format_count(rows),
+            format_count(columns),
+            format_count(rows.saturating_mul(columns)),
+            format_count(MAX_MAP_POINTS)
+        )));
+    }
+    Ok(())
 }
 
 /// One map's rows of touchdowns and how to read them.
@@ -195,6 +239,11 @@ fn plans(args: &MinVelocityArgs) -> Result<Vec<MapPlan>, CliError> {
                     ranges::IMPACT_ANGLE_DEG,
                 )?;
                 let azimuth = check_flag("--azimuth-deg", args.azimuth_deg, ranges::ANGLE_DEG)?;
+                check_map_size(
+                    latitudes.len(),
+                    longitudes.len(),
+                    "--latitude-step-deg and --longitude-step-deg",
+                )?;
                 let rows = latitudes
                     .iter()
                     .map(|lat| {
@@ -239,6 +288,11 @@ fn plans(args: &MinVelocityArgs) -> Result<Vec<MapPlan>, CliError> {
                     360.0,
                     args.azimuth_step_deg,
                     false,
+                )?;
+                check_map_size(
+                    angles.len(),
+                    azimuths.len(),
+                    "--angle-step-deg and --azimuth-step-deg",
                 )?;
                 let rows = angles
                     .iter()

@@ -559,11 +559,19 @@ fn inputs_digest(run: &Run, stage: &Stage) -> Result<String, CliError> {
     field(program.as_bytes());
     for read in &stage.reads {
         let digest = outputs_digest(&run.dir(*read)).map_err(|e| {
+            let why = match &e {
+                CliError::ResultDir(ground_harness::result_dir::ResultDirError::Unfinished(_)) => {
+                    "which has not finished".to_string()
+                }
+                other => format!(
+                    "whose files no longer match its manifest ({})",
+                    super::chain(other)
+                ),
+            };
             CliError::Other(format!(
-                "stage {} reads stage {}, which has no finished result that checks out ({}); run the pipeline without --stage, or that stage first",
+                "stage {} reads stage {}, {why}; run the pipeline without --stage, or that stage first",
                 stage.name.as_str(),
                 read.as_str(),
-                super::chain(&e)
             ))
         })?;
         field(read.as_str().as_bytes());

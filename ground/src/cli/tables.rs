@@ -159,13 +159,7 @@ fn design_number(document: &serde_json::Value, pointers: &[&str], default: f64) 
 fn run_build(args: BuildArgs) -> Result<(), CliError> {
     let started = Instant::now();
     let scenario = args.scenario.load()?;
-    let design = read_design(&args.design).map_err(|e| {
-        CliError::Argument(format!(
-            "--design {}: {}",
-            args.design.display(),
-            super::chain(&e)
-        ))
-    })?;
+    let design = read_design("--design", &args.design)?;
     let problem = problem_of(&design, &scenario)?;
     let map = MapDirectory::read(&args.map)
         .map_err(|e| CliError::Argument(format!("--map {}: {e}", args.map.display())))?;
@@ -194,7 +188,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
     check_flag(
         "--max-footprint-m",
         args.max_footprint_m,
-        ranges::POSITION_SIGMA_M,
+        ranges::LIMIT_DISTANCE_M,
     )?;
     check_flag(
         "--min-settle-probability",
@@ -214,8 +208,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
             ),
         ));
     }
-    let mut uncertainty: UncertaintyModel =
-        serde_json::from_value(design.document["uncertainty"].clone()).unwrap_or_default();
+    let mut uncertainty: UncertaintyModel = design.uncertainty.clone();
     if let Some(v) = args.position_3sigma_m {
         uncertainty.position_3sigma_m =
             check_flag("--position-3sigma-m", v, ranges::POSITION_SIGMA_M)?;
@@ -258,6 +251,57 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("tables").join("data").join(&scenario_name));
+    let max_miss_m = design_number(&design.document, &["/config/max_miss_m"], 100.0);
+    let max_speed_cm_s = design_number(
+        &design.document,
+        &["/config/max_mean_speed_cm_s", "/config/max_speed_cm_s"],
+        10.0,
+    );
+    let max_angle_deg = design_number(
+        &design.document,
+        &[
+            "/config/max_mean_impact_angle_deg",
+            "/config/max_impact_angle_deg",
+        ],
+        25.0,
+    );
+    let max_miss_m = match args.max_miss_m {
+        Some(v) => check_flag("--max-miss-m", v, ranges::LIMIT_DISTANCE_M)?,
+        None => max_miss_m,
+    };
+    let max_speed_cm_s = match args.max_mean_speed_cm_s {
+        Some(v) => check_flag("--max-mean-speed-cm-s", v, ranges::TOUCHDOWN_SPEED_CM_S)?,
+        None => max_speed_cm_s,
+    };
+    let max_angle_deg = match args.max_mean_impact_angle_deg {
+        Some(v) => check_flag("--max-mean-impact-angle-deg", v, ranges::LIMIT_ANGLE_DEG)?,
+        None => max_angle_deg,
+    };
+    let target = problem.target_position_m();
+    let limits_of = |point: DecisionPoint| LimitsTable {
+        surrogate_id: point.id(),
+        settle_boundary_id: surface.id(),
+        landing_position_outputs: POSITION_OUTPUTS,
+        touchdown_speed_output: SPEED_OUTPUT,
+        impact_angle_output: ANGLE_OUTPUT,
+        target_site_m: target.map(|v| v as f32),
+        max_miss_distance_m: max_miss_m as f32,
+        max_mean_touchdown_speed_m_s: (max_speed_cm_s / 100.0) as f32,
+        max_mean_impact_angle_deg: max_angle_deg as f32,
+        max_footprint_3sigma_m: args.max_footprint_m as f32,
+        min_settle_probability: args.min_settle_probability as f32,
+        sample_count: args.qmc_samples,
+    };
+    // The limits tables are checked before anything is computed.
+    for point in DecisionPoint::ALL {
+        tables::encoded_len(&limits_of(point)).map_err(|e| {
+            CliError::Argument(format!(
+                "the {} limits (from {} and the flags): {e}",
+                point_name(point),
+                design.path.display()
+            ))
+        })?;
+    }
     let pool = thread_pool(args.threads)?;
     let model = pool
         .install(|| FlightModel::new(&problem, design.decision, config.clone()))
@@ -321,33 +365,6 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
             "table": extra,
         })
     };
-    let max_miss_m = design_number(&design.document, &["/config/max_miss_m"], 100.0);
-    let max_speed_cm_s = design_number(
-        &design.document,
-        &["/config/max_mean_speed_cm_s", "/config/max_speed_cm_s"],
-        10.0,
-    );
-    let max_angle_deg = design_number(
-        &design.document,
-        &[
-            "/config/max_mean_impact_angle_deg",
-            "/config/max_impact_angle_deg",
-        ],
-        25.0,
-    );
-    let max_miss_m = match args.max_miss_m {
-        Some(v) => check_flag("--max-miss-m", v, ranges::POSITION_SIGMA_M)?,
-        None => max_miss_m,
-    };
-    let max_speed_cm_s = match args.max_mean_speed_cm_s {
-        Some(v) => check_flag("--max-mean-speed-cm-s", v, ranges::TOUCHDOWN_SPEED_CM_S)?,
-        None => max_speed_cm_s,
-    };
-    let max_angle_deg = match args.max_mean_impact_angle_deg {
-        Some(v) => check_flag("--max-mean-impact-angle-deg", v, ranges::IMPACT_ANGLE_DEG)?,
-        None => max_angle_deg,
-    };
-    let target = problem.target_position_m();
     let mut summary_rows = Vec::new();
     for surrogate in &built {
         let point = surrogate.point;
@@ -382,20 +399,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
             details,
         )?;
         summary_rows.push((name, image.len(), surrogate.table.n_terms));
-        let limits = LimitsTable {
-            surrogate_id: point.id(),
-            settle_boundary_id: surface.id(),
-            landing_position_outputs: POSITION_OUTPUTS,
-            touchdown_speed_output: SPEED_OUTPUT,
-            impact_angle_output: ANGLE_OUTPUT,
-            target_site_m: target.map(|v| v as f32),
-            max_miss_distance_m: max_miss_m as f32,
-            max_mean_touchdown_speed_m_s: (max_speed_cm_s / 100.0) as f32,
-            max_mean_impact_angle_deg: max_angle_deg as f32,
-            max_footprint_3sigma_m: args.max_footprint_m as f32,
-            min_settle_probability: args.min_settle_probability as f32,
-            sample_count: args.qmc_samples,
-        };
+        let limits = limits_of(point);
         let details = serde_json::to_value(limits).unwrap_or_default();
         let prov = provenance(
             "ground tables build",

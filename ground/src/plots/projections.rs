@@ -205,9 +205,11 @@ fn validate(
             body.centre_m.iter().chain(body.shape_m2.iter().flatten()),
             &format!("body '{}'", body.label),
         )?;
-        if (0..3).any(|k| body.shape_m2[k][k] <= 0.0) {
+        // A zero semi-axis is a degenerate ellipse (a sample without
+        // dispersion): drawn as a line or a point.
+        if (0..3).any(|k| body.shape_m2[k][k] < 0.0) {
             return Err(PlotError::InvalidData(format!(
-                "body '{}' has a non-positive semi-axis",
+                "body '{}' has a negative squared semi-axis",
                 body.label
             )));
         }
@@ -323,10 +325,21 @@ fn draw_panel(
             None if index == 0 => BLACK,
             None => series_colour(3),
         };
-        let series = chart.draw_series(LineSeries::new(
-            body.outline_m(i, j),
-            colour.stroke_width(2),
-        ))?;
+        let outline = body.outline_m(i, j);
+        let first = outline.first().copied().unwrap_or((0.0, 0.0));
+        let degenerate = outline
+            .iter()
+            .all(|p| (p.0 - first.0).abs() + (p.1 - first.1).abs() == 0.0);
+        let series = if degenerate {
+            // A point-mass ellipse: a ring marker at its centre.
+            chart.draw_series(
+                outline
+                    .first()
+                    .map(|&p| Circle::new(p, 5, colour.stroke_width(2))),
+            )?
+        } else {
+            chart.draw_series(LineSeries::new(outline, colour.stroke_width(2)))?
+        };
         if with_legend {
             series.label(&body.label).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
