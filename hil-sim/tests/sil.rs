@@ -342,6 +342,30 @@ fn a_campaign_is_the_same_on_one_and_two_threads_and_resumes() {
         std::fs::read(dir.join(campaign::SAMPLES_FILE)).unwrap(),
         files[0]
     );
+    // A resumed row whose decision was edited (GO for a NO-GO, or the
+    // reverse): the decision is re-taken, and the resume refused.
+    let edited = root.join("edited");
+    std::fs::create_dir_all(&edited).unwrap();
+    let first: String = text.lines().take(3).map(|l| format!("{l}\n")).collect();
+    let flipped = if first.contains("\"go\":false") {
+        first.replacen("\"go\":false", "\"go\":true", 1)
+    } else {
+        first.replacen("\"go\":true", "\"go\":false", 1)
+    };
+    assert_ne!(flipped, first);
+    std::fs::write(edited.join(campaign::SAMPLES_FILE), &flipped).unwrap();
+    std::fs::write(
+        edited.join(campaign::SPEC_FILE),
+        serde_json::to_string_pretty(&spec).unwrap() + "\n",
+    )
+    .unwrap();
+    let error = campaign::run(&campaign, &spec, &edited, true, &|_, _| {})
+        .err()
+        .unwrap();
+    assert!(
+        error.to_string().contains("decision is not the flight core's"),
+        "{error}"
+    );
     // A fresh run over a finished campaign is refused, the file kept.
     let error = campaign::run(&campaign, &spec, &dir, false, &|_, _| {})
         .err()
