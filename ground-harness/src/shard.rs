@@ -234,11 +234,37 @@ pub fn defining_arguments(arguments: &[String]) -> Vec<String> {
 
 /// A set of shard directories of one run, checked: the same command and
 /// arguments, the same shard count, every shard present exactly once and
-/// complete. Returned in shard order.
-pub fn check_shards(directories: &[PathBuf]) -> Result<Vec<(PathBuf, ShardRecord)>, ShardError> {
+/// complete, every finished shard's files as its manifest lists them (a
+/// shard's directory is a result directory: one that was killed has no
+/// directory yet, its rows in `<dir>.partial/`). `arguments_differ` says
+/// how two shards' recorded arguments differ, if they do
+/// ([`textual_difference`], or [`parsed_difference`] with the command's
+/// parser, which takes reordered arguments and explicit defaults for
+/// what they are). Returned in shard order.
+pub fn check_shards(
+    directories: &[PathBuf],
+    arguments_differ: &dyn Fn(&ShardRecord, &ShardRecord) -> Option<String>,
+) -> Result<Vec<(PathBuf, ShardRecord)>, ShardError> {
     let mut shards = Vec::with_capacity(directories.len());
     for directory in directories {
-        shards.push((directory.clone(), ShardRecord::read(directory)?));
+        let mut partial = directory.as_os_str().to_owned();
+        partial.push(".partial");
+        let partial = PathBuf::from(partial);
+        if !directory.exists() && partial.join(SHARD_FILE).is_file() {
+            // Killed: its record (unfinished) is in its staging directory.
+            let mut record = ShardRecord::read(&partial)?;
+            record.complete = false;
+            shards.push((directory.clone(), record));
+            continue;
+        }
+        let record = ShardRecord::read(directory)?;
+        if record.complete {
+            crate::result_dir::verify(directory).map_err(|e| ShardError::Altered {
+                directory: directory.clone(),
+                message: e.to_string(),
+            })?;
+        }
+        shards.push((directory.clone(), record));
     }
     let Some((first_directory, first)) = shards.first().cloned() else {
         return Err(ShardError::NoShards);
@@ -249,12 +275,8 @@ pub fn check_shards(directories: &[PathBuf]) -> Result<Vec<(PathBuf, ShardRecord
                 "command `{}`, not `{}`",
                 record.command, first.command
             ))
-        } else if record.arguments != first.arguments {
-            Some(format!(
-                "arguments `{}`, not `{}`",
-                record.arguments.join(" "),
-                first.arguments.join(" ")
-            ))
+        } else if let Some(difference) = arguments_differ(record, &first) {
+            Some(difference)
         } else if record.shard.count != first.shard.count {
             Some(format!(
                 "{} shards, not {}",
@@ -309,6 +331,123 @@ pub fn check_shards(directories: &[PathBuf]) -> Result<Vec<(PathBuf, ShardRecord
     Ok(shards)
 }
 
+/// Two shards' arguments compared as text (any difference in order or
+/// spelling counts).
+pub fn textual_difference(record: &ShardRecord, first: &ShardRecord) -> Option<String> {
+    (record.arguments != first.arguments).then(|| {
+        format!(
+            "arguments `{}`, not `{}`",
+            record.arguments.join(" "),
+            first.arguments.join(" ")
+        )
+    })
+}
+
+/// Arguments that never define a run (how or where it runs).
+#[cfg(feature = "cli")]
+const NOT_DEFINING: [&str; 7] = [
+    "shard",
+    "out",
+    "threads",
+    "resume",
+    "quiet",
+    "work_items",
+    "force",
+];
+
+/// A run's arguments as `command` (the program's parser) parses
+/// `words` (the command's words, then its arguments), defaults included:
+/// argument id → values, numbers normalised (`12` and `12.0` are one
+/// value).
+#[cfg(feature = "cli")]
+pub fn parsed_arguments(
+    command: clap::Command,
+    words: &[String],
+) -> Result<std::collections::BTreeMap<String, Vec<String>>, String> {
+    let command = command.no_binary_name(true);
+    let matches = command
+        .clone()
+        .try_get_matches_from(words)
+        .map_err(|e| e.render().to_string().trim().to_string())?;
+    let (mut leaf, mut definition) = (&matches, &command);
+    while let Some((name, sub)) = leaf.subcommand() {
+        leaf = sub;
+        definition = definition
+            .find_subcommand(name)
+            .ok_or_else(|| format!("no subcommand {name}"))?;
+    }
+    // Arguments only (a flattened struct is also a group of its own).
+    let arguments: Vec<String> = definition
+        .get_arguments()
+        .map(|a| a.get_id().as_str().to_string())
+        .collect();
+    let mut parsed = std::collections::BTreeMap::new();
+    for id in &arguments {
+        let id = id.as_str();
+        if NOT_DEFINING.contains(&id) {
+            continue;
+        }
+        let Ok(Some(raw)) = leaf.try_get_raw(id) else {
+            continue;
+        };
+        let values = raw
+            .map(|v| {
+                let text = v.to_string_lossy().into_owned();
+                match text.trim().parse::<f64>() {
+                    Ok(x) if !text.trim().is_empty() => format!("{x:?}"),
+                    _ => text,
+                }
+            })
+            .collect();
+        parsed.insert(id.to_string(), values);
+    }
+    Ok(parsed)
+}
+
+/// How two shards' arguments differ as `command` parses them (see
+/// [`parsed_arguments`]): the first argument whose value differs, by its
+/// flag and both values; `None` when they define the same run.
+#[cfg(feature = "cli")]
+pub fn parsed_difference(
+    command: &clap::Command,
+    record: &ShardRecord,
+    first: &ShardRecord,
+) -> Option<String> {
+    // The recorded command may start with the program's name
+    // (`hil-sim sil`) or not (`design validate`).
+    let program = command.get_name().to_string();
+    let words = |r: &ShardRecord| -> Vec<String> {
+        r.command
+            .split_whitespace()
+            .skip_while(|w| *w == program)
+            .map(ToString::to_string)
+            .chain(r.arguments.iter().cloned())
+            .collect()
+    };
+    let (a, b) = match (
+        parsed_arguments(command.clone(), &words(record)),
+        parsed_arguments(command.clone(), &words(first)),
+    ) {
+        (Ok(a), Ok(b)) => (a, b),
+        _ => return textual_difference(record, first),
+    };
+    let shown = |v: Option<&Vec<String>>| match v {
+        None => "not given".to_string(),
+        Some(v) => v.join(","),
+    };
+    a.keys()
+        .chain(b.keys())
+        .find(|id| a.get(*id) != b.get(*id))
+        .map(|id| {
+            format!(
+                "--{} is {} there and {} in the first shard",
+                id.replace('_', "-"),
+                shown(a.get(id)),
+                shown(b.get(id))
+            )
+        })
+}
+
 /// Why shards cannot be merged.
 #[derive(Debug, thiserror::Error)]
 pub enum ShardError {
@@ -329,6 +468,14 @@ pub enum ShardError {
         /// The file.
         path: PathBuf,
         /// What is wrong.
+        message: String,
+    },
+    /// A finished shard whose files changed after it finished.
+    #[error("shard {directory}: {message}", directory = .directory.display())]
+    Altered {
+        /// The shard.
+        directory: PathBuf,
+        /// What differs.
         message: String,
     },
     /// A shard of another run.

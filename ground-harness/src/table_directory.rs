@@ -43,8 +43,9 @@ pub fn image_file_name(kind: TableKind, id: u16) -> Option<String> {
         TableKind::Limits => {
             DecisionPoint::from_id(id).map(|p| format!("limits_{}.bin", point_file_name(p)))
         }
-        TableKind::SettleBoundary => SurfaceModel::from_id(id)
-            .map(|s| format!("settle_boundary_{}.bin", surface_name(s))),
+        TableKind::SettleBoundary => {
+            SurfaceModel::from_id(id).map(|s| format!("settle_boundary_{}.bin", surface_name(s)))
+        }
     }
 }
 

@@ -166,7 +166,11 @@ impl Report {
 
     /// [`Report::finish`] with `contents` in the manifest (the command's
     /// own index of its files).
-    pub fn finish_with(mut self, summary: &str, contents: serde_json::Value) -> Result<(), CliError> {
+    pub fn finish_with(
+        mut self,
+        summary: &str,
+        contents: serde_json::Value,
+    ) -> Result<(), CliError> {
         self.text("summary.md", summary)?;
         let target = self.target().to_path_buf();
         self.dir.commit(contents)?;

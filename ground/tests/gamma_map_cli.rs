@@ -162,3 +162,130 @@ fn invalid_flags_are_reported_by_name() {
         assert!(!stderr.contains("panicked"), "{flags:?}: {stderr}");
     }
 }
+
+/// A map of a few seconds on one thread (level 3, 20 cells).
+#[cfg(test)]
+fn slow_map_args(out: &Path, hours: &str) -> Vec<String> {
+    [
+        "gamma-map",
+        "--speed-min-cm-s",
+        "2",
+        "--speed-max-cm-s",
+        "10",
+        "--speed-step-cm-s",
+        "2",
+        "--angle-max-deg",
+        "60",
+        "--angle-step-deg",
+        "20",
+        "--level",
+        "3",
+        "--surfaces",
+        "smooth",
+        "--check-samples",
+        "0",
+        "--hours",
+        hours,
+        "--threads",
+        "1",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]
+    .iter()
+    .map(ToString::to_string)
+    .collect()
+}
+
+#[cfg(test)]
+fn ground_owned(args: &[String]) -> std::process::Output {
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    test_support::run_with_env(env!("CARGO_BIN_EXE_ground"), &args, &[EPOCH])
+}
+
+#[test]
+fn a_finished_map_survives_a_fresh_run_a_second_run_and_a_kill() {
+    let root = scratch("transaction");
+    let out = root.join("map");
+    succeeded(&ground_owned(&slow_map_args(&out, "12")));
+    let finished = std::fs::read(out.join("cells.csv")).unwrap();
+    ground_harness::result_dir::verify(&out).unwrap();
+
+    // A fresh run over it is refused, naming what to do.
+    let output = ground_owned(&slow_map_args(&out, "11"));
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("holds a finished run of `ground gamma-map`")
+            && stderr.contains("--resume")
+            && stderr.contains("--force"),
+        "{stderr}"
+    );
+
+    // A forced run over it, killed partway: a second run meanwhile is
+    // refused naming the first; after the kill the finished map is
+    // whole and the killed run's rows wait in map.partial.
+    let mut forced = slow_map_args(&out, "11");
+    forced.push("--force".into());
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_ground"))
+        .args(&forced)
+        .env(EPOCH.0, EPOCH.1)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let partial = root.join("map.partial");
+    let rows = |p: &Path| {
+        std::fs::read_to_string(p.join("cells.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    let started = std::time::Instant::now();
+    while rows(&partial) < 4 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be killed"
+        );
+        assert!(started.elapsed().as_secs() < 120, "no rows after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let second = ground_owned(&slow_map_args(&out, "11"));
+    assert!(!second.status.success());
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        stderr.contains(&format!("in use by process {}", child.id())),
+        "{stderr}"
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read(out.join("cells.csv")).unwrap(), finished);
+    ground_harness::result_dir::verify(&out).unwrap();
+    assert!(rows(&partial) >= 4);
+
+    // A fresh run now would discard those rows: refused without --force.
+    let output = ground_owned(&slow_map_args(&out, "11"));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("interrupted run"), "{stderr}");
+
+    // Resumed, it finishes into place (the dead run's lock taken over),
+    // and equals an uninterrupted run of the same map.
+    let mut resume = slow_map_args(&out, "11");
+    resume.push("--resume".into());
+    let output = ground_owned(&resume);
+    let stdout = succeeded(&output);
+    assert!(stdout.contains("cells resumed from cells.csv"), "{stdout}");
+    assert!(!partial.exists());
+    let whole = root.join("whole");
+    succeeded(&ground_owned(&slow_map_args(&whole, "11")));
+    for file in [
+        "cells.csv",
+        "spec.json",
+        "settle_boundary_smooth.bin",
+        "manifest.json",
+    ] {
+        assert!(
+            std::fs::read(out.join(file)).unwrap() == std::fs::read(whole.join(file)).unwrap(),
+            "{file} of the resumed map differs from the uninterrupted one"
+        );
+    }
+}

@@ -179,3 +179,92 @@ fn invalid_values_are_reported_with_their_flag() {
             .contains("--restitution-range")
     );
 }
+
+#[test]
+fn a_killed_campaign_over_a_finished_one_leaves_it_whole_and_resumes() {
+    let dir = scratch("killed");
+    let out = dir.join("campaign");
+    let args = |samples: &str, extra: &[&str]| -> Vec<String> {
+        let mut args: Vec<String> = [
+            "monte-carlo",
+            "--samples",
+            samples,
+            "--threads",
+            "1",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+        args.extend(extra.iter().map(ToString::to_string));
+        args
+    };
+    let run = |args: &[String]| {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        ground(&args)
+    };
+    assert!(run(&args("20", &[])).status.success());
+    let finished = std::fs::read(out.join("samples.csv")).unwrap();
+    let summary = std::fs::read(out.join("summary.md")).unwrap();
+    // A fresh run over it: refused.
+    let output = run(&args("20", &[]));
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--resume"));
+    // A forced, larger run killed partway.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_ground"))
+        .args(args("20000", &["--force"]))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let partial = dir.join("campaign.partial");
+    let rows = || {
+        std::fs::read_to_string(partial.join("samples.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    let started = std::time::Instant::now();
+    while rows() < 50 {
+        assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
+        assert!(started.elapsed().as_secs() < 120);
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // The finished campaign, whole: its rows and its summary together.
+    assert_eq!(std::fs::read(out.join("samples.csv")).unwrap(), finished);
+    assert_eq!(std::fs::read(out.join("summary.md")).unwrap(), summary);
+    ground_harness::result_dir::verify(&out).unwrap();
+    // Resumed with fewer samples than it planned, the kill's rows re-drawn
+    // and checked: it completes and equals an uninterrupted run.
+    let kept = rows() - 1;
+    let output = run(&args(&(kept + 5).to_string(), &["--resume"]));
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains(&format!("{kept} resumed from samples.csv, 5 computed")),
+        "{stdout}"
+    );
+    let whole = dir.join("whole");
+    let output = ground(&[
+        "monte-carlo",
+        "--samples",
+        &(kept + 5).to_string(),
+        "--quiet",
+        "--out",
+        whole.to_str().unwrap(),
+    ]);
+    assert!(output.status.success());
+    for file in ["samples.csv", "spec.json", "summary.json", "manifest.json"] {
+        assert!(
+            std::fs::read(out.join(file)).unwrap() == std::fs::read(whole.join(file)).unwrap(),
+            "{file} differs"
+        );
+    }
+}

@@ -239,30 +239,49 @@ fn missing_duplicated_unfinished_and_foreign_shards_are_named() {
     assert!(stderr.contains("is a shard of another run"), "{stderr}");
     assert!(stderr.contains("--seed"), "{stderr}");
 
-    // A killed shard: its record says unfinished and its file is cut
-    // short. The merge names it; resuming that shard alone completes it.
-    let record_path = shards[1].join("shard.json");
+    // A killed shard: no directory, its rows in <dir>.partial (its record
+    // unfinished, its file cut short), as a killed run leaves them. The
+    // merge names it; resuming that shard alone completes it.
+    let partial = shards[1].with_file_name("1.partial");
+    std::fs::rename(&shards[1], &partial).unwrap();
+    std::fs::remove_file(partial.join("manifest.json")).unwrap();
+    let record_path = partial.join("shard.json");
     let record = std::fs::read_to_string(&record_path).unwrap();
     std::fs::write(
         &record_path,
         record.replace("\"complete\": true", "\"complete\": false"),
     )
     .unwrap();
-    let samples = std::fs::read_to_string(shards[1].join("samples.csv")).unwrap();
+    let samples = std::fs::read_to_string(partial.join("samples.csv")).unwrap();
     let cut: String = samples.lines().take(2).map(|l| format!("{l}\n")).collect();
-    std::fs::write(shards[1].join("samples.csv"), cut).unwrap();
+    std::fs::write(partial.join("samples.csv"), cut).unwrap();
     let stderr = failed(&merge(&out, &shards));
     assert!(stderr.contains("not finished"), "{stderr}");
     assert!(
         stderr.contains(&format!("1/3 in {}", shards[1].display())),
         "{stderr}"
     );
-    assert!(!out.join("summary.json").exists());
+    assert!(!out.exists());
 
-    // A record that claims completion over a short file is caught too.
-    std::fs::write(&record_path, &record).unwrap();
-    let stderr = failed(&merge(&out, &shards));
-    assert!(stderr.contains("holds 1 of its 4 samples"), "{stderr}");
+    // A finished shard whose rows were cut afterwards: its manifest says
+    // so, naming the file.
+    let cut_shard = root.join("cut-shard");
+    std::fs::create_dir(&cut_shard).unwrap();
+    for entry in std::fs::read_dir(&shards[2]).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), cut_shard.join(entry.file_name())).unwrap();
+    }
+    let rows = std::fs::read_to_string(cut_shard.join("samples.csv")).unwrap();
+    let cut: String = rows.lines().take(2).map(|l| format!("{l}\n")).collect();
+    std::fs::write(cut_shard.join("samples.csv"), cut).unwrap();
+    let stderr = failed(&merge(
+        &out,
+        &[shards[0].clone(), partial.clone(), cut_shard],
+    ));
+    assert!(
+        stderr.contains("samples.csv") && stderr.contains("does not match"),
+        "{stderr}"
+    );
 
     let mut resume: Vec<&str> = CAMPAIGN.to_vec();
     resume.push("--resume");
@@ -299,7 +318,160 @@ fn missing_duplicated_unfinished_and_foreign_shards_are_named() {
     run_into(&few, &single_few, None);
     same_files(&single_few, &merged);
 
-    // Merging into a shard's own directory is refused.
+    // Merging into a shard's own directory is refused, the shard kept.
+    let before = std::fs::read(shards[0].join("samples.csv")).unwrap();
     let stderr = failed(&merge(&shards[0], &shards));
     assert!(stderr.contains("is the directory of a shard"), "{stderr}");
+    assert_eq!(
+        std::fs::read(shards[0].join("samples.csv")).unwrap(),
+        before
+    );
+
+    // A finished campaign as --out: refused without --force; with it, the
+    // merge replaces it whole.
+    let stderr = failed(&merge(&out, &shards));
+    assert!(
+        stderr.contains("holds a finished run of `ground monte-carlo`"),
+        "{stderr}"
+    );
+    let mut forced = vec![
+        "merge".to_string(),
+        "--force".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    forced.extend(shards.iter().map(|d| d.display().to_string()));
+    let forced: Vec<&str> = forced.iter().map(String::as_str).collect();
+    succeeded(&run(&forced));
+    same_files(&single, &out);
+}
+
+#[test]
+#[cfg(test)]
+fn equivalent_shards_merge_and_a_real_difference_is_named() {
+    let root = scratch("equivalent");
+    // Shard 0 as written; shard 1 with its arguments in another order and
+    // a default (--seed 1) given explicitly.
+    run_into(&CAMPAIGN, &root.join("0"), Some((0, 2)));
+    let reordered = [
+        "monte-carlo",
+        "--speed-sigma-cm-s",
+        "0.5",
+        "--rocks",
+        "nominal",
+        "--seed",
+        "1",
+        "--hours",
+        "1.0",
+        "--samples",
+        "11",
+    ];
+    run_into(&reordered, &root.join("1"), Some((1, 2)));
+    let merged = root.join("merged");
+    succeeded(&merge(&merged, &[root.join("0"), root.join("1")]));
+    let single = root.join("single");
+    run_into(&CAMPAIGN, &single, None);
+    same_files(&single, &merged);
+    // Another --hours in one shard: named, with both values.
+    let mut other: Vec<&str> = CAMPAIGN.to_vec();
+    other[4] = "2";
+    run_into(&other, &root.join("other"), Some((1, 2)));
+    let stderr = failed(&merge(
+        &root.join("m2"),
+        &[root.join("0"), root.join("other")],
+    ));
+    assert!(
+        stderr.contains("--hours is 2.0 there and 1.0 in the first shard"),
+        "{stderr}"
+    );
+
+    // γ̃-map shards merged into the Monte Carlo directory: refused; with
+    // --force the map replaces it whole (no Monte Carlo file left).
+    let map_shard = root.join("map-0");
+    run_into(&MAP, &map_shard, Some((0, 1)));
+    let stderr = failed(&merge(&merged, std::slice::from_ref(&map_shard)));
+    assert!(
+        stderr.contains("holds a finished run of `ground monte-carlo`"),
+        "{stderr}"
+    );
+    let args = [
+        "merge",
+        "--force",
+        "--out",
+        merged.to_str().unwrap(),
+        map_shard.to_str().unwrap(),
+    ];
+    succeeded(&run(&args));
+    assert!(!merged.join("samples.csv").exists());
+    assert!(merged.join("cells.csv").exists());
+    ground_harness::result_dir::verify(&merged).unwrap();
+
+    // A γ̃ value edited in a shard whose manifest was made to agree: the
+    // row's own digest refuses it.
+    let forged = root.join("forged-map");
+    let staged = ground_harness::result_dir::ResultDir::begin(
+        &forged,
+        ground_harness::result_dir::Request::replaceable("ground gamma-map", false),
+    )
+    .unwrap();
+    for entry in std::fs::read_dir(&map_shard).unwrap() {
+        let entry = entry.unwrap();
+        if entry.file_name() != "manifest.json" {
+            std::fs::copy(entry.path(), staged.path().join(entry.file_name())).unwrap();
+        }
+    }
+    let cells = std::fs::read_to_string(staged.path().join("cells.csv")).unwrap();
+    let mut lines: Vec<String> = cells.lines().map(String::from).collect();
+    let mut fields: Vec<String> = lines[1].split(',').map(String::from).collect();
+    fields[3] = "0.001".into();
+    lines[1] = fields.join(",");
+    std::fs::write(staged.path().join("cells.csv"), lines.join("\n") + "\n").unwrap();
+    staged.commit(serde_json::Value::Null).unwrap();
+    let stderr = failed(&merge(&root.join("m3"), &[forged]));
+    assert!(stderr.contains("row_sha256"), "{stderr}");
+}
+
+#[test]
+#[cfg(test)]
+fn a_minimum_speed_outside_its_bracket_is_refused_by_the_merge() {
+    let root = scratch("bracket");
+    let command = [
+        "min-velocity",
+        "--latitude-step-deg",
+        "90",
+        "--longitude-step-deg",
+        "180",
+        "--maps",
+        "surface",
+        "--nominal-only",
+    ];
+    let shard = root.join("0");
+    run_into(&command, &shard, Some((0, 1)));
+    // The speed of the first point edited below its bracket, the manifest
+    // made to agree.
+    let forged = root.join("forged");
+    let staged = ground_harness::result_dir::ResultDir::begin(
+        &forged,
+        ground_harness::result_dir::Request::replaceable("ground min-velocity", false),
+    )
+    .unwrap();
+    for entry in std::fs::read_dir(&shard).unwrap() {
+        let entry = entry.unwrap();
+        if entry.file_name() != "manifest.json" {
+            std::fs::copy(entry.path(), staged.path().join(entry.file_name())).unwrap();
+        }
+    }
+    let rows = std::fs::read_to_string(staged.path().join("rows.jsonl")).unwrap();
+    let mut first: serde_json::Value = serde_json::from_str(rows.lines().next().unwrap()).unwrap();
+    let speed = &mut first["results"][0]["nominal"]["speed_cm_s"];
+    assert!(speed.as_f64().unwrap() > 0.5, "{speed}");
+    *speed = serde_json::json!(0.5);
+    let mut edited: Vec<String> = rows.lines().map(String::from).collect();
+    edited[0] = first.to_string();
+    std::fs::write(staged.path().join("rows.jsonl"), edited.join("\n") + "\n").unwrap();
+    staged.commit(serde_json::Value::Null).unwrap();
+    let stderr = failed(&merge(&root.join("merged"), &[forged]));
+    assert!(stderr.contains("outside its bracket"), "{stderr}");
+    // The untouched shard merges.
+    succeeded(&merge(&root.join("merged"), &[shard]));
 }

@@ -408,7 +408,10 @@ fn a_failed_rebuild_leaves_the_tables_whole_and_an_image_in_the_wrong_slot_is_re
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("settle_boundary_flat-rocks"), "{stderr}");
-    assert!(snapshot(&tables) == before, "a failed build changed the tables");
+    assert!(
+        snapshot(&tables) == before,
+        "a failed build changed the tables"
+    );
     assert!(!root.join("tables.partial").exists());
     assert!(encode(&tables).status.success());
 
@@ -446,12 +449,14 @@ fn a_failed_rebuild_leaves_the_tables_whole_and_an_image_in_the_wrong_slot_is_re
     }
     for (from, to) in [
         ("surrogate_deployment.bin", "surrogate_braking.bin"),
-        ("surrogate_deployment.prov.json", "surrogate_braking.prov.json"),
+        (
+            "surrogate_deployment.prov.json",
+            "surrogate_braking.prov.json",
+        ),
     ] {
         std::fs::copy(staged.path().join(from), staged.path().join(to)).unwrap();
     }
-    let manifest: serde_json::Value =
-        serde_json::from_slice(&before["manifest.json"]).unwrap();
+    let manifest: serde_json::Value = serde_json::from_slice(&before["manifest.json"]).unwrap();
     staged.commit(manifest["contents"].clone()).unwrap();
     let output = encode(&forged);
     assert!(!output.status.success());
@@ -477,7 +482,10 @@ fn a_failed_rebuild_leaves_the_tables_whole_and_an_image_in_the_wrong_slot_is_re
         foreign.to_str().unwrap(),
     ];
     refused(&args, "--force");
-    assert_eq!(std::fs::read_to_string(foreign.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("notes.txt")).unwrap(),
+        "mine"
+    );
 }
 
 #[test]
@@ -495,7 +503,10 @@ fn uplink_flags_are_checked_and_errors_are_sentences() {
         let output = ground(&["uplink", "send", f, "--tcp", "127.0.0.1:1", flag, value]);
         assert!(!output.status.success(), "{flag} {value} accepted");
         let stderr = String::from_utf8_lossy(&output.stderr);
-        assert!(stderr.contains(&format!("{flag} {value}: expected")), "{stderr}");
+        assert!(
+            stderr.contains(&format!("{flag} {value}: expected")),
+            "{stderr}"
+        );
     }
     // A flight core that never answers: the error is a sentence, and a
     // verify does not speak of an upload.
@@ -508,7 +519,14 @@ fn uplink_flags_are_checked_and_errors_are_sentences() {
             drop(socket);
         }
     });
-    let common = ["--tcp", address.as_str(), "--timeout-ms", "20", "--attempts", "2"];
+    let common = [
+        "--tcp",
+        address.as_str(),
+        "--timeout-ms",
+        "20",
+        "--attempts",
+        "2",
+    ];
     let output = ground(&[&["uplink", "verify", f][..], &common].concat());
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -516,7 +534,10 @@ fn uplink_flags_are_checked_and_errors_are_sentences() {
         stderr.contains("no valid reply to the") && !stderr.contains("upload"),
         "{stderr}"
     );
-    assert!(!stderr.contains("TABLEKEY") && !stderr.contains("KIND:"), "{stderr}");
+    assert!(
+        !stderr.contains("TABLEKEY") && !stderr.contains("KIND:"),
+        "{stderr}"
+    );
     let output = ground(&[&["uplink", "send", f][..], &common].concat());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("the upload was aborted"), "{stderr}");

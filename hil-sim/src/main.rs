@@ -207,7 +207,11 @@ fn sil(args: SilArgs) -> Result<bool, String> {
 /// `hil-sim merge`: the recorded arguments of the shards re-parsed, then
 /// the SIL's files written from the shards' records.
 fn merge(args: MergeArgs) -> Result<bool, String> {
-    let shards = check_shards(&args.shards).map_err(|e| e.to_string())?;
+    let parser = <Cli as clap::CommandFactory>::command();
+    let shards = check_shards(&args.shards, &|record, first| {
+        ground_harness::shard::parsed_difference(&parser, record, first)
+    })
+    .map_err(|e| e.to_string())?;
     let Some((_, first)) = shards.first() else {
         return Err("no shard directories given".into());
     };
@@ -262,16 +266,16 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
     let mut surfaces = Vec::new();
     for name in &args.surfaces {
         let surface = surface_from_name(name.trim()).ok_or_else(|| {
-            format!("--surfaces {name}: expected smooth, nominal-rocks or flat-rocks (comma-separated)")
+            format!(
+                "--surfaces {name}: expected smooth, nominal-rocks or flat-rocks (comma-separated)"
+            )
         })?;
         if surfaces.contains(&surface) {
-            return Err(format!("--surfaces {name}: expected each surface model once"));
+            return Err(format!(
+                "--surfaces {name}: expected each surface model once"
+            ));
         }
         surfaces.push(surface);
-    }
-    if args.work_items {
-        println!("{} samples", args.samples * surfaces.len() as u64);
-        return Ok(true);
     }
     if let Some(rate) = args.max_false_go_rate
         && !(0.0..=1.0).contains(&rate)
@@ -292,6 +296,10 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
         return Err(format!(
             "--threads {n}: expected at least 1 thread and at most {max_threads} (4 per hardware thread)"
         ));
+    }
+    if args.work_items {
+        println!("{} samples", args.samples * surfaces.len() as u64);
+        return Ok(true);
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

@@ -18,8 +18,8 @@ use std::path::{Path, PathBuf};
 use fsw_core::HostStore;
 
 use fsw_core::{Decision, DecisionPoint, DecisionWorkspace, Reasons, decide};
-use ground_harness::analyses::design::validate::{Validation, ValidationConfig};
 use ground_harness::analyses::design::file::DesignFile;
+use ground_harness::analyses::design::validate::{Validation, ValidationConfig};
 use ground_harness::analyses::design::{DecisionVector, DesignProblem};
 use ground_harness::analyses::flight_tables::{FlightModel, FlightTableConfig, NavigationDraws};
 use ground_harness::contact::{DrawKey, OutcomeKind};
@@ -73,8 +73,8 @@ impl TableSet {
     /// ([`ground_harness::table_directory::TableDirectory::read`]). Every
     /// decision point's surrogate and limits must be there.
     pub fn read(directory: &Path) -> Result<TableSet, SilError> {
-        let set = TableDirectory::read(directory)
-            .map_err(|e| SilError::Inconsistent(e.to_string()))?;
+        let set =
+            TableDirectory::read(directory).map_err(|e| SilError::Inconsistent(e.to_string()))?;
         for point in tables::DecisionPoint::ALL {
             for kind in [tables::TableKind::Surrogate, tables::TableKind::Limits] {
                 if set.get(kind, point.id()).is_none() {
@@ -87,7 +87,10 @@ impl TableSet {
             }
         }
         let provenance = set
-            .get(tables::TableKind::Surrogate, tables::DecisionPoint::Deployment.id())
+            .get(
+                tables::TableKind::Surrogate,
+                tables::DecisionPoint::Deployment.id(),
+            )
             .map(|f| f.provenance.clone())
             .unwrap_or_default();
         Ok(TableSet {
@@ -359,7 +362,9 @@ impl<'a> Campaign<'a> {
     /// cost.
     pub fn verify_record(&self, record: &SampleRecord) -> Result<(), String> {
         let mut workspace = Box::new(DecisionWorkspace::new());
-        let retaken = |point: DecisionPoint, recorded: &DecisionRecord, ws: &mut DecisionWorkspace| {
+        let retaken = |point: DecisionPoint,
+                       recorded: &DecisionRecord,
+                       ws: &mut DecisionWorkspace| {
             let decision = decide(self.store, ws, point, &recorded.navigated);
             let again = DecisionRecord::of(&recorded.navigated, &decision);
             if again.same_bits(recorded) {
@@ -378,7 +383,11 @@ impl<'a> Campaign<'a> {
                 ))
             }
         };
-        retaken(DecisionPoint::Deployment, &record.deployment, &mut workspace)?;
+        retaken(
+            DecisionPoint::Deployment,
+            &record.deployment,
+            &mut workspace,
+        )?;
         if let Some(braking) = &record.braking {
             retaken(DecisionPoint::Braking, braking, &mut workspace)?;
         }

@@ -85,7 +85,9 @@ fn a_table_directory_is_checked_file_by_file_and_slot_by_slot() {
         &forged,
         Some(("surrogate_deployment.bin", "surrogate_braking.bin")),
     );
-    let error = hil_sim::sil::TableSet::read(&forged).unwrap_err().to_string();
+    let error = hil_sim::sil::TableSet::read(&forged)
+        .unwrap_err()
+        .to_string();
     assert!(error.contains("surrogate"), "{error}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -207,7 +209,10 @@ fn pil_refuses_a_campaign_of_other_tables_by_name() {
 #[test]
 fn sil_refuses_duplicated_surfaces_and_out_of_range_counts() {
     for (flags, expected) in [
-        (&["--surfaces", "smooth,smooth"][..], "--surfaces smooth: expected each surface model once"),
+        (
+            &["--surfaces", "smooth,smooth"][..],
+            "--surfaces smooth: expected each surface model once",
+        ),
         (&["--surfaces", "smooth,gravel"][..], "--surfaces gravel"),
         (&["--threads", "1000"][..], "--threads 1000: expected"),
         (&["--threads", "0"][..], "--threads 0: expected"),
@@ -215,7 +220,13 @@ fn sil_refuses_duplicated_surfaces_and_out_of_range_counts() {
         (&["--samples", "0"][..], "--samples 0: expected"),
     ] {
         let args = [
-            &["sil", "--tables", "/nonexistent", "--design", "/nonexistent"][..],
+            &[
+                "sil",
+                "--tables",
+                "/nonexistent",
+                "--design",
+                "/nonexistent",
+            ][..],
             flags,
         ]
         .concat();

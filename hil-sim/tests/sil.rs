@@ -363,7 +363,9 @@ fn a_campaign_is_the_same_on_one_and_two_threads_and_resumes() {
         .err()
         .unwrap();
     assert!(
-        error.to_string().contains("decision is not the flight core's"),
+        error
+            .to_string()
+            .contains("decision is not the flight core's"),
         "{error}"
     );
     // A fresh run over a finished campaign is refused, the file kept.

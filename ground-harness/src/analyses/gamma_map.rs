@@ -55,8 +55,8 @@ use crate::propagation::{
 };
 use crate::scenario::{RockModel, Scenario, ScenarioError};
 use crate::uncertainty::{DimorphosGravityUncertainty, UncertaintyError};
-use crate::valid_range::format_number;
 use crate::units::Units;
+use crate::valid_range::format_number;
 use crate::valid_range::{ValidRange, inputs as range};
 use nalgebra::DMatrix;
 use rand::Rng;

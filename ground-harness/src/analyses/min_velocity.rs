@@ -489,6 +489,49 @@ pub struct SpeedResult {
     pub raised_cm_s: f64,
 }
 
+impl SpeedResult {
+    /// Checks a result read back (a shard's row): its speed is the upper
+    /// end of its bracket plus what the forward check raised it by, the
+    /// bracket is ordered and at most `tolerance_cm_s` wide, nothing is
+    /// negative, and nothing exceeds `max_speed_cm_s`. A speed edited by
+    /// hand (or a row of another search) fails.
+    pub fn check(&self, tolerance_cm_s: f64, max_speed_cm_s: f64) -> Result<(), String> {
+        let (Some(speed), Some(bracket)) = (self.speed_cm_s, self.bracket) else {
+            return match (self.speed_cm_s, self.bracket) {
+                (None, None) => Ok(()),
+                _ => Err("a speed without its bracket, or a bracket without its speed".into()),
+            };
+        };
+        let Bracket { lo_cm_s, hi_cm_s } = bracket;
+        let finite = [speed, lo_cm_s, hi_cm_s, self.raised_cm_s]
+            .iter()
+            .all(|v| v.is_finite());
+        if !finite || lo_cm_s < 0.0 || self.raised_cm_s < 0.0 {
+            return Err(format!(
+                "speed {speed} cm/s, bracket [{lo_cm_s}, {hi_cm_s}], raised {}: not finite or negative",
+                self.raised_cm_s
+            ));
+        }
+        if !(lo_cm_s <= hi_cm_s && hi_cm_s - lo_cm_s <= tolerance_cm_s * (1.0 + 1e-9)) {
+            return Err(format!(
+                "bracket [{lo_cm_s}, {hi_cm_s}] cm/s is not a bracket of width at most the tolerance {tolerance_cm_s} cm/s"
+            ));
+        }
+        if speed < lo_cm_s || speed > max_speed_cm_s {
+            return Err(format!(
+                "speed {speed} cm/s lies outside its bracket's lower end {lo_cm_s} cm/s and the largest speed {max_speed_cm_s} cm/s"
+            ));
+        }
+        if (speed - (hi_cm_s + self.raised_cm_s)).abs() > 1e-9 * speed.abs().max(1.0) {
+            return Err(format!(
+                "speed {speed} cm/s is not its bracket's upper end {hi_cm_s} cm/s raised by {} cm/s",
+                self.raised_cm_s
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Both results of one touchdown.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TouchdownResult {
@@ -573,12 +616,17 @@ impl MinVelocity {
                 range::DEPLOYMENT_DISTANCE_M,
             )?;
             let radius = base.units().length_from_m(distance_m);
-            if radius >= base.escape_radius() {
+            // A sphere the backward runs can reach from the surface: beyond
+            // both bodies, inside the escape radius.
+            let secondary_x = base.dynamics().secondary_position()[0];
+            let outermost = secondary_x + base.dimorphos().surface().semi_axes()[0];
+            if radius <= outermost || radius >= base.escape_radius() {
                 return Err(MinVelocityError::Parameter {
                     name: "--deployment-distance-m",
                     value: format_number(distance_m),
                     expected: format!(
-                        "inside the scenario's escape radius ({} m)",
+                        "beyond Dimorphos' far side ({} m from the barycentre) and inside the scenario's escape radius ({} m)",
+                        format_number(base.units().length_to_m(outermost)),
                         format_number(base.units().length_to_m(base.escape_radius()))
                     ),
                 });

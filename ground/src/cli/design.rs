@@ -10,7 +10,6 @@ use crate::plots::{
     ColourScale, Curve, EllipseOutline, Figure, HeatMap, HeatMapOptions, Histogram, MapPoints,
     PointSeries, heat_map, histogram_with_curve, scatter_projections_series,
 };
-use ground_harness::result_dir::Request;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::design::Touchdown;
 use ground_harness::analyses::design::point::{PointDesign, PointDesignConfig, point_design};
@@ -23,6 +22,7 @@ use ground_harness::analyses::design::validate::{
 };
 use ground_harness::analyses::design::{DecisionVector, DesignError, DesignProblem};
 use ground_harness::analyses::gamma_map::{MapDirectory, SURFACE_MODELS, surface_name};
+use ground_harness::result_dir::Request;
 use ground_harness::valid_range::inputs as ranges;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -381,7 +381,12 @@ fn run_point(args: PointArgs) -> Result<(), CliError> {
         },
         ..PointDesignConfig::default()
     };
-    let mut report = Report::new(args.out.as_deref(), "design-point", "ground design point", args.force)?;
+    let mut report = Report::new(
+        args.out.as_deref(),
+        "design-point",
+        "ground design point",
+        args.force,
+    )?;
     let solvers: Vec<Solver> = if args.compare_solvers {
         let chosen = Solver::from(args.solver);
         let other = match chosen {
@@ -643,7 +648,12 @@ fn run_robust(args: RobustArgs) -> Result<(), CliError> {
         },
     };
     let pool = thread_pool(args.threads)?;
-    let mut report = Report::new(args.out.as_deref(), "design-robust", "ground design robust", args.force)?;
+    let mut report = Report::new(
+        args.out.as_deref(),
+        "design-robust",
+        "ground design robust",
+        args.force,
+    )?;
     let started = Instant::now();
     let quiet = args.quiet;
     let design = pool

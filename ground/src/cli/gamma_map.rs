@@ -12,7 +12,6 @@ use crate::plots::{
     PointSeries, error_bar_plot, heat_map, scatter_projections_series,
 };
 use crate::provenance::{hex, provenance};
-use ground_harness::result_dir::Request;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::gamma_map::{
     CellCheck, CellResult, DEFAULT_SETTLE_THRESHOLD, GammaMap, GammaMapConfig, GammaMapError,
@@ -20,6 +19,7 @@ use ground_harness::analyses::gamma_map::{
     surface_name,
 };
 use ground_harness::contact::OutcomeKind;
+use ground_harness::result_dir::Request;
 use ground_harness::results_file::WriteMode;
 use ground_harness::shard::{Shard, ShardRecord};
 use rayon::prelude::*;
@@ -366,7 +366,7 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
             for (name, text) in [
                 (
                     ground_harness::analyses::gamma_map::CELLS_FILE,
-                    GammaMap::cells_file_text(&[]),
+                    map.cells_file_text(&[]),
                 ),
                 (
                     ground_harness::analyses::gamma_map::SPEC_FILE,
@@ -390,10 +390,7 @@ pub fn run(args: GammaMapArgs) -> Result<(), CliError> {
 /// shards recorded them): checks that each shard holds its cells of this
 /// very map, writes `cells.csv` and `spec.json` as a single run does, then
 /// runs the Monte Carlo checks and writes everything derived from the map.
-pub fn merge(
-    args: &GammaMapArgs,
-    shards: &[(PathBuf, ShardRecord)],
-) -> Result<(), CliError> {
+pub fn merge(args: &GammaMapArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(), CliError> {
     let started = Instant::now();
     let scenario = args.scenario.load()?;
     let config = config_from_args(args)?;
@@ -433,7 +430,7 @@ pub fn merge(
     };
     write(
         ground_harness::analyses::gamma_map::CELLS_FILE,
-        &GammaMap::cells_file_text(&cells),
+        &map.cells_file_text(&cells),
     )?;
     write(ground_harness::analyses::gamma_map::SPEC_FILE, &spec_text)?;
     let facts = || RunFacts::merged("gamma-map", started, cells.len(), shards);
@@ -655,7 +652,8 @@ fn write_boundaries(
             let path = report.path(&name);
             std::fs::write(&path, &image).map_err(|source| CliError::Io { path, source })?;
             report.register(&name);
-            let record = ground_harness::table_directory::provenance_path(std::path::Path::new(&name));
+            let record =
+                ground_harness::table_directory::provenance_path(std::path::Path::new(&name));
             report.text(&record.to_string_lossy(), &provenance.record_text)?;
             digests.push((boundary.surface, hex(&provenance.meta.provenance_digest)));
         }

@@ -6,7 +6,6 @@ use super::CliError;
 use super::args::{argument, check_flag, progress_bar, ranges, thread_pool};
 use super::scenario::ScenarioArgs;
 use crate::plots::{ColourScale, Figure, HeatMap, HeatMapOptions, MapMarker, heat_map};
-use ground_harness::result_dir::Request;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::analyses::min_velocity::{
     DEFAULT_MAX_SPEED_CM_S, DEFAULT_TOLERANCE_CM_S, FORWARD_POSITION_LIMIT_M,
@@ -14,6 +13,7 @@ use ground_harness::analyses::min_velocity::{
     SpeedResult, Touchdown, TouchdownResult,
 };
 use ground_harness::propagation::LandingCondition;
+use ground_harness::result_dir::Request;
 use ground_harness::valid_range::format_number;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -407,8 +407,10 @@ pub fn merge(
 fn read_shard_rows(
     shards: &[(PathBuf, ground_harness::shard::ShardRecord)],
     spec: &str,
-    row_counts: &[usize],
+    plans: &[MapPlan],
+    config: &SearchConfig,
 ) -> Result<std::collections::BTreeMap<(usize, usize), Vec<TouchdownResult>>, CliError> {
+    let row_counts: Vec<usize> = plans.iter().map(|p| p.rows.len()).collect();
     let flat: Vec<(usize, usize)> = row_counts
         .iter()
         .enumerate()
@@ -423,6 +425,49 @@ fn read_shard_rows(
         let keys: Vec<(usize, usize)> = found.iter().map(|l| (l.map, l.row)).collect();
         super::shard::check_shard_items(directory, record, &keys, expected, false)?;
         for line in found {
+            // Every point of the row: the plan's touchdown, a consistent
+            // speed.
+            let planned = plans
+                .get(line.map)
+                .and_then(|p| p.rows.get(line.row))
+                .cloned()
+                .unwrap_or_default();
+            let bad = |column: usize, why: String| {
+                CliError::Other(format!(
+                    "{}: map {} row {} point {column}: {why}",
+                    directory.join("rows.jsonl").display(),
+                    line.map,
+                    line.row
+                ))
+            };
+            if line.results.len() != planned.len() {
+                return Err(bad(
+                    line.results.len(),
+                    format!(
+                        "{} points where the map has {}",
+                        line.results.len(),
+                        planned.len()
+                    ),
+                ));
+            }
+            for (column, (result, touchdown)) in line.results.iter().zip(&planned).enumerate() {
+                if result.touchdown != *touchdown {
+                    return Err(bad(
+                        column,
+                        "not the touchdown of this point of the map".into(),
+                    ));
+                }
+                for (which, speed) in [
+                    ("nominal", Some(&result.nominal)),
+                    ("set", result.set.as_ref()),
+                ] {
+                    if let Some(speed) = speed {
+                        speed
+                            .check(config.tolerance_cm_s, config.max_speed_cm_s)
+                            .map_err(|why| bad(column, format!("{which} minimum: {why}")))?;
+                    }
+                }
+            }
             rows.insert((line.map, line.row), line.results);
         }
     }
@@ -460,13 +505,14 @@ fn velocity_or_merge(
     let plans = plans(args)?;
     let row_counts: Vec<usize> = plans.iter().map(|p| p.rows.len()).collect();
     let total_rows: usize = row_counts.iter().sum();
+    // Every value is checked, --work-items or not.
+    let analysis = MinVelocity::new(&scenario, config).map_err(velocity_error)?;
     if args.work_items {
         let points: usize = plans.iter().flat_map(|p| &p.rows).map(Vec::len).sum();
         println!("{total_rows} rows ({points} points)");
         return Ok(());
     }
     let spec = spec_text(&scenario, &config, &plans, args.sweep_every);
-    let analysis = MinVelocity::new(&scenario, config).map_err(velocity_error)?;
     let pool = thread_pool(args.threads)?;
     let request = match shards {
         Some(_) => Request::campaign(COMMAND, false, args.force, &[]),
@@ -474,7 +520,7 @@ fn velocity_or_merge(
     };
     let mut report = Report::begin(args.out.as_deref(), "min-velocity", request)?;
     let mut merged = match shards {
-        Some(shards) => Some(read_shard_rows(shards, &spec, &row_counts)?),
+        Some(shards) => Some(read_shard_rows(shards, &spec, &plans, &config)?),
         None => None,
     };
     let shard_run = args

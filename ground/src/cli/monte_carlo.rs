@@ -23,7 +23,6 @@ use super::shard::{RunFacts, ShardRun, check_shard_spec};
 use crate::plots::{
     Figure, Histogram, PointSeries, histogram_with_curve, scatter_projections_series,
 };
-use ground_harness::result_dir::Request;
 use crate::report::{Align, Markdown, Report, Table};
 use ground_harness::contact::OutcomeKind;
 use ground_harness::monte_carlo::{
@@ -32,6 +31,7 @@ use ground_harness::monte_carlo::{
     StokesFactors, Summary, WriteMode, read_samples_from,
 };
 use ground_harness::propagation::Propagator;
+use ground_harness::result_dir::Request;
 use ground_harness::shard::{Shard, ShardRecord};
 use ground_harness::valid_range::ValidRange;
 
@@ -390,10 +390,7 @@ pub fn run(args: MonteCarloArgs) -> Result<(), CliError> {
 /// the shards recorded them): checks that each shard holds its samples of
 /// this very campaign, then writes `samples.csv`, `spec.json`, the
 /// statistics, figures and summaries exactly as a single run does.
-pub fn merge(
-    args: &MonteCarloArgs,
-    shards: &[(PathBuf, ShardRecord)],
-) -> Result<(), CliError> {
+pub fn merge(args: &MonteCarloArgs, shards: &[(PathBuf, ShardRecord)]) -> Result<(), CliError> {
     let started = Instant::now();
     let scenario = args.campaign.scenario.load()?;
     let spec = spec_from_args(&args.campaign, &scenario)?;

@@ -113,7 +113,12 @@ pub fn run(args: PropagateArgs) -> Result<(), CliError> {
         ));
     }
     let trajectory = propagator.propagate(&request)?;
-    let mut report = Report::new(args.out.as_deref(), "propagate", "ground propagate", args.force)?;
+    let mut report = Report::new(
+        args.out.as_deref(),
+        "propagate",
+        "ground propagate",
+        args.force,
+    )?;
     write_trajectory(&mut report, &propagator, &trajectory)?;
     write_events(&mut report, &units, &trajectory)?;
     plot(&mut report, &propagator, &trajectory)?;

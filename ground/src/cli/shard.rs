@@ -221,7 +221,11 @@ impl RunFacts {
 
 /// Run `ground merge`.
 pub fn run(args: MergeArgs) -> Result<(), CliError> {
-    let shards = check_shards(&args.shards).map_err(shard_error)?;
+    let parser = <Cli as clap::CommandFactory>::command();
+    let shards = check_shards(&args.shards, &|record, first| {
+        ground_harness::shard::parsed_difference(&parser, record, first)
+    })
+    .map_err(shard_error)?;
     let Some((_, first)) = shards.first().cloned() else {
         return Err(shard_error(ShardError::NoShards));
     };

@@ -446,10 +446,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
         let record = check_provenance(&source, &header, &record_path)
             .map_err(|e| CliError::Argument(format!("--map: {e}")))?;
         let record_text = String::from_utf8(record).map_err(|_| {
-            CliError::Argument(format!(
-                "--map: {}: not UTF-8 text",
-                record_path.display()
-            ))
+            CliError::Argument(format!("--map: {}: not UTF-8 text", record_path.display()))
         })?;
         let name = format!("settle_boundary_{}.bin", surface_name(model_surface));
         write_image(
@@ -619,7 +616,10 @@ pub fn describe(file: &Path) -> Result<(String, Result<(), String>), CliError> {
             }
         }
     } else {
-        text += &format!("provenance: no record beside the image ({})\n", record.display());
+        text += &format!(
+            "provenance: no record beside the image ({})\n",
+            record.display()
+        );
         verdict = Err(format!(
             "{}: no provenance record beside the image ({})",
             file.display(),

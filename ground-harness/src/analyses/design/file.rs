@@ -202,10 +202,7 @@ impl DesignFile {
             ("config.max_impact_angle_deg", range::LIMIT_ANGLE_DEG),
         ] {
             let pointer = format!("/{}", name.replace('.', "/"));
-            if document
-                .pointer(&pointer)
-                .is_some_and(|v| !v.is_null())
-            {
+            if document.pointer(&pointer).is_some_and(|v| !v.is_null()) {
                 number(name, valid)?;
             }
         }

@@ -39,8 +39,25 @@ const LEADING_COLUMNS: [&str; 10] = [
     "settle_fraction",
     "nodes",
 ];
-/// Columns after them.
-const TRAILING_COLUMNS: [&str; 2] = ["mean_bounces", "nominal_outcome"];
+/// Columns after them. `row_sha256` is the first 16 hexadecimal digits of
+/// the SHA-256 of the map's `spec.json` digest and the row's other
+/// fields: a row edited by hand, or carried from another map, is refused
+/// when it is read back (resumed or merged).
+const TRAILING_COLUMNS: [&str; 3] = ["mean_bounces", "nominal_outcome", "row_sha256"];
+
+/// The row digest of the fields `fields` of a map whose spec has the
+/// SHA-256 `spec_sha256`.
+fn row_digest(spec_sha256: &str, fields: &[&str]) -> String {
+    let mut text = String::from(spec_sha256);
+    for field in fields {
+        text.push(',');
+        text.push_str(field);
+    }
+    crate::result_dir::sha256_hex(text.as_bytes())
+        .get(..16)
+        .unwrap_or_default()
+        .to_string()
+}
 
 /// The header line of `cells.csv` (with its newline): γ̃ dimensionless,
 /// units in the other names, one `nodes_<outcome>` count per outcome.
@@ -59,8 +76,9 @@ fn column_count() -> usize {
     LEADING_COLUMNS.len() + OutcomeKind::ALL.len() + TRAILING_COLUMNS.len()
 }
 
-/// One cell as a row (with its newline).
-pub fn format_cell(cell: &CellResult) -> String {
+/// One cell of the map whose spec has the SHA-256 `spec_sha256` as a row
+/// (with its newline).
+pub fn format_cell(cell: &CellResult, spec_sha256: &str) -> String {
     let number = |v: f64| format!("{v:?}");
     let optional = |v: Option<f64>| v.map(number).unwrap_or_default();
     let mut fields = vec![
@@ -78,16 +96,31 @@ pub fn format_cell(cell: &CellResult) -> String {
     fields.extend(cell.outcomes.0.iter().map(u32::to_string));
     fields.push(number(cell.mean_bounces));
     fields.push(cell.nominal_outcome.as_str().to_string());
+    let texts: Vec<&str> = fields.iter().map(String::as_str).collect();
+    let digest = row_digest(spec_sha256, &texts);
+    fields.push(digest);
     fields.join(",") + "\n"
 }
 
-/// Parses one record of `cells.csv`.
-pub(super) fn parse_cell(record: &csv::StringRecord) -> Result<CellResult, String> {
+/// Parses one record of the `cells.csv` of the map whose spec has the
+/// SHA-256 `spec_sha256`, its row digest checked.
+pub(super) fn parse_cell(
+    record: &csv::StringRecord,
+    spec_sha256: &str,
+) -> Result<CellResult, String> {
     if record.len() != column_count() {
         return Err(format!(
             "expected {} comma-separated fields, found {}",
             column_count(),
             record.len()
+        ));
+    }
+    let fields: Vec<&str> = record.iter().collect();
+    if let Some((found, others)) = fields.split_last()
+        && row_digest(spec_sha256, others) != *found
+    {
+        return Err(format!(
+            "row_sha256: `{found}` is not the digest of this row of this map (the row was changed after it was written, or comes from another map)"
         ));
     }
     let field = |k: usize| record.get(k).unwrap_or("");
@@ -273,12 +306,18 @@ impl GammaMap {
     }
 
     /// The text of `cells.csv` holding `cells` (in the order given).
-    pub fn cells_file_text(cells: &[CellResult]) -> String {
+    pub fn cells_file_text(&self, cells: &[CellResult]) -> String {
+        let spec = self.spec_sha256();
         let mut text = cells_header();
         for cell in cells {
-            text.push_str(&format_cell(cell));
+            text.push_str(&format_cell(cell, &spec));
         }
         text
+    }
+
+    /// The SHA-256 of `spec.json`'s text, which every row digest covers.
+    pub fn spec_sha256(&self) -> String {
+        crate::result_dir::sha256_hex(self.spec_text().as_bytes())
     }
 
     /// The finished cells of an existing `cells.csv`, by key, and the
@@ -288,9 +327,10 @@ impl GammaMap {
         path: &Path,
     ) -> Result<(BTreeMap<CellKey, CellResult>, u64), GammaMapError> {
         let (records, valid) = read_complete_records(path)?;
+        let spec = self.spec_sha256();
         let mut cells = BTreeMap::new();
         for (line, record) in records {
-            let cell = parse_cell(&record).map_err(|m| file_error(path, line, m))?;
+            let cell = parse_cell(&record, &spec).map_err(|m| file_error(path, line, m))?;
             let key = self
                 .key_of(cell.surface, cell.speed_cm_s, cell.impact_angle_deg)
                 .ok_or_else(|| {
@@ -416,6 +456,7 @@ impl GammaMap {
             computed: 0,
             total,
         });
+        let spec = self.spec_sha256();
         let state = Mutex::new((out, BTreeMap::new(), staged));
         let poisoned = || GammaMapError::Io {
             path: cells_path.clone(),
@@ -425,7 +466,7 @@ impl GammaMap {
             let cell = self.cell(key)?;
             let mut guard = state.lock().map_err(|_| poisoned())?;
             let (out, computed, staged) = &mut *guard;
-            out.write_all(format_cell(&cell).as_bytes())
+            out.write_all(format_cell(&cell, &spec).as_bytes())
                 .and_then(|()| out.flush())
                 .map_err(io_error(&cells_path))?;
             if let Some(staged) = staged.take() {
@@ -453,7 +494,7 @@ impl GammaMap {
         let mut by_key = done;
         by_key.extend(computed);
         let cells: Vec<CellResult> = all.iter().filter_map(|k| by_key.remove(k)).collect();
-        let text = Self::cells_file_text(&cells);
+        let text = self.cells_file_text(&cells);
         write_atomically(&cells_path, &text)
             .map_err(|(path, source)| GammaMapError::Io { path, source })?;
         Ok(MapRun {

@@ -110,9 +110,12 @@ impl MapDirectory {
             )
         })?;
         let cells_path = directory.join(CELLS_FILE);
+        let spec_sha256 = crate::result_dir::sha256_hex(text.as_bytes());
         let mut cells = Vec::new();
         for (line, record) in read_records(&cells_path)? {
-            cells.push(parse_cell(&record).map_err(|m| file_error(&cells_path, line, m))?);
+            cells.push(
+                parse_cell(&record, &spec_sha256).map_err(|m| file_error(&cells_path, line, m))?,
+            );
         }
         let expected = spec.config.speeds_cm_s.len()
             * spec.config.impact_angles_deg.len()

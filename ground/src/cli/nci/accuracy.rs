@@ -61,7 +61,12 @@ pub fn run(args: &AccuracyArgs) -> Result<(), CliError> {
     let (scenario, trajectory) = trajectory(&args.scenario, &args.trajectory)?;
     let outputs = STATE_LEN * trajectory.output_times().len();
     check_storage("--mc-samples", args.mc_samples, outputs)?;
-    let mut report = Report::new(args.out.as_deref(), "nci-accuracy", "ground nci accuracy", args.force)?;
+    let mut report = Report::new(
+        args.out.as_deref(),
+        "nci-accuracy",
+        "ground nci accuracy",
+        args.force,
+    )?;
     let bars = Bars::new(args.quiet);
     let config = AccuracyConfig {
         level: args.level,

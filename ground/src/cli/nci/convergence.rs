@@ -152,7 +152,12 @@ pub fn run(args: &ConvergenceArgs) -> Result<(), CliError> {
     let grid_nodes = SparseGrid::new(trajectory.inputs().len(), args.level)
         .map(|g| g.len())
         .unwrap_or(0);
-    let mut report = Report::new(args.out.as_deref(), "nci-convergence", "ground nci convergence", args.force)?;
+    let mut report = Report::new(
+        args.out.as_deref(),
+        "nci-convergence",
+        "ground nci convergence",
+        args.force,
+    )?;
     let bars = Bars::new(args.quiet);
     let config = ConvergenceConfig {
         probes,
