@@ -19,8 +19,10 @@ const STAGES: [&str; 8] = [
     "report",
 ];
 
+/// `ground pipeline` on the smoke profile, run `test` in `out`, with
+/// `extra` arguments and environment.
 #[cfg(test)]
-fn pipeline(out: &Path, extra: &[&str]) -> String {
+fn run_pipeline(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Output {
     let out = out.to_str().unwrap();
     let mut args = vec![
         "pipeline",
@@ -34,11 +36,14 @@ fn pipeline(out: &Path, extra: &[&str]) -> String {
         "2",
     ];
     args.extend(extra);
-    let output = test_support::run_with_env(
-        env!("CARGO_BIN_EXE_ground"),
-        &args,
-        &[("SOURCE_DATE_EPOCH", "1790000000")],
-    );
+    let mut env = env.to_vec();
+    env.push(("SOURCE_DATE_EPOCH", "1790000000"));
+    test_support::run_with_env(env!("CARGO_BIN_EXE_ground"), &args, &env)
+}
+
+#[cfg(test)]
+fn pipeline(out: &Path, extra: &[&str]) -> String {
+    let output = run_pipeline(out, extra, &[]);
     assert!(
         output.status.success(),
         "{}\n{}",
@@ -144,6 +149,117 @@ fn stages_are_cached_and_rerun_downstream_of_a_change() {
     std::fs::write(&csv, "edited\n").unwrap();
     let altered = pipeline(&out, &["--sil-samples", "6"]);
     assert_eq!(computed(&altered), ["validation"], "{altered}");
+
+    // A failing stage leaves its previous result: --from-shards 0 is
+    // refused by name, and shard directories that are not there are
+    // named, the finished sil/ untouched both times.
+    let sil_dir = out.join("test/sil");
+    let before = ground_harness::result_dir::verify(&sil_dir).unwrap();
+    for (count, expected) in [
+        ("0", "--from-shards 0: expected"),
+        ("2", "no shard directory"),
+    ] {
+        let output = run_pipeline(
+            &out,
+            &["--stage", "sil", "--from-shards", count, "--force"],
+            &[],
+        );
+        assert!(!output.status.success(), "--from-shards {count}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(expected), "{stderr}");
+        assert_eq!(
+            ground_harness::result_dir::verify(&sil_dir).unwrap(),
+            before
+        );
+    }
+
+    // Tables of other limits copied into the run's tables/: the SIL stage
+    // sees the files as they are (it re-runs), and the whole pipeline
+    // then rebuilds the tables and re-runs the SIL on them (not "up to
+    // date": its last result is of tables that no longer exist).
+    let record: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("test/pipeline/tables.json")).unwrap(),
+    )
+    .unwrap();
+    let mut build: Vec<String> = record["command"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .skip(1)
+        .map(|v| v.as_str().unwrap().to_string())
+        .filter(|a| a != "--force")
+        .collect();
+    let other = out.join("other-tables");
+    let at = build.iter().position(|a| a == "--out").unwrap();
+    build[at + 1] = other.display().to_string();
+    build.extend(["--min-settle-probability".into(), "0.01".into()]);
+    let build: Vec<&str> = build.iter().map(String::as_str).collect();
+    let output = test_support::run_with_env(
+        env!("CARGO_BIN_EXE_ground"),
+        &build,
+        &[("SOURCE_DATE_EPOCH", "1790000000")],
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for entry in std::fs::read_dir(&other).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(
+            entry.path(),
+            out.join("test/tables").join(entry.file_name()),
+        )
+        .unwrap();
+    }
+    let sil = pipeline(&out, &["--sil-samples", "6", "--stage", "sil"]);
+    assert_eq!(computed(&sil), ["sil"], "{sil}");
+    let reported = pipeline(&out, &["--sil-samples", "6", "--stage", "report"]);
+    assert_eq!(computed(&reported), ["report"], "{reported}");
+    let whole = pipeline(&out, &["--sil-samples", "6"]);
+    assert_eq!(computed(&whole), ["tables", "sil", "report"], "{whole}");
+
+    // A changed program re-runs the stages it runs: another hil-sim
+    // binary (one byte appended) re-runs the SIL only (its files come out
+    // the same, so the report stays).
+    let hil_sim = PathBuf::from(env!("CARGO_BIN_EXE_ground")).with_file_name("hil-sim");
+    let changed = out.join("hil-sim-changed");
+    let mut bytes = std::fs::read(&hil_sim).unwrap();
+    bytes.push(0);
+    std::fs::write(&changed, bytes).unwrap();
+    std::fs::set_permissions(
+        &changed,
+        std::os::unix::fs::PermissionsExt::from_mode(0o755),
+    )
+    .unwrap();
+    let output = run_pipeline(
+        &out,
+        &["--sil-samples", "6"],
+        &[("GROUND_HIL_SIM", changed.to_str().unwrap())],
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(computed(&stdout), ["sil"], "{stdout}");
+
+    // Another pipeline holding the run: this one is refused, naming it.
+    let held = ground_harness::result_dir::DirLock::acquire(
+        &out.join("test.lock"),
+        &out.join("test"),
+        true,
+    )
+    .unwrap();
+    let output = run_pipeline(&out, &["--sil-samples", "6"], &[]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains(&format!("in use by process {}", std::process::id())),
+        "{stderr}"
+    );
+    drop(held);
 
     // Another restitution range (a scenario file): everything from the
     // maps down.
