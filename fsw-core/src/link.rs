@@ -1,10 +1,12 @@
 //! Commands and telemetry on the serial link, and the handler that applies
 //! commands to the table store.
 //!
-//! A frame is `COBS(postcard(message) ‖ CRC-32(postcard(message)) LE) ‖ 0x00`:
+//! A frame is `COBS(version ‖ postcard(message) ‖ CRC-32(version ‖
+//! postcard(message)) LE) ‖ 0x00`: a version byte ([`LINK_VERSION`]),
 //! postcard for the structure, a CRC-32/ISO-HDLC to catch corruption, COBS
 //! so that 0x00 only ever delimits frames. Encoding and decoding use fixed
-//! buffers of at most [`MAX_FRAME_LEN`] bytes.
+//! buffers of at most [`MAX_FRAME_LEN`] bytes. The byte layout of every
+//! message is in `tables/README.md` (Uplink frames).
 
 use crate::conditioned::DecisionWorkspace;
 use crate::decision::{Decision, DecisionPoint, decide};
@@ -21,6 +23,13 @@ use tables::{TableHeader, TableMeta};
 /// or a decision): at least [`MAX_COMMAND_LEN`] and [`MAX_TELEMETRY_LEN`]
 /// (checked at compile time).
 pub const MAX_MESSAGE_LEN: usize = MAX_CHUNK_LEN + 64;
+
+/// The link protocol's version, the first byte of every frame body. Its
+/// high bit is set so that a frame of the first protocol (no version
+/// byte; its first byte a command tag 0–7) is refused as a version
+/// mismatch, never read as a message. Version 2 introduced the byte and
+/// writes table kinds as their header codes (1–3) instead of 0–2.
+pub const LINK_VERSION: u8 = 0x82;
 
 /// Bytes of a postcard varint holding a `u32` (lengths and enum tags).
 const VARINT_U32_MAX: usize = 5;
@@ -66,7 +75,7 @@ const _: () = assert!(MAX_COMMAND_LEN <= MAX_MESSAGE_LEN);
 const _: () = assert!(MAX_TELEMETRY_LEN <= MAX_MESSAGE_LEN);
 /// Largest frame on the wire, including the CRC, COBS overhead and the
 /// terminating zero.
-pub const MAX_FRAME_LEN: usize = cobs::max_encoding_length(MAX_MESSAGE_LEN + 4) + 1;
+pub const MAX_FRAME_LEN: usize = cobs::max_encoding_length(1 + MAX_MESSAGE_LEN + 4) + 1;
 
 /// A command from the ground.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -180,6 +189,12 @@ pub enum FrameError {
     /// The message does not parse, or bytes follow it.
     #[error("the frame's message does not parse, or bytes follow it")]
     Payload,
+    /// The frame is of another version of the link protocol.
+    #[error("the frame is of link protocol version {found:#04x}, not {LINK_VERSION:#04x}")]
+    UnsupportedVersion {
+        /// Its first byte.
+        found: u8,
+    },
 }
 
 /// Encode `message` as a frame into `out`; returns the frame length
@@ -200,10 +215,14 @@ pub enum FrameError {
 /// # Ok::<(), FrameError>(())
 /// ```
 pub fn encode_frame<T: Serialize>(message: &T, out: &mut [u8]) -> Result<usize, FrameError> {
-    let mut raw = [0u8; MAX_MESSAGE_LEN + 4];
-    let used = postcard::to_slice(message, raw.get_mut(..MAX_MESSAGE_LEN).unwrap_or(&mut []))
-        .map_err(|_| FrameError::TooLong)?
-        .len();
+    let mut raw = [0u8; 1 + MAX_MESSAGE_LEN + 4];
+    raw[0] = LINK_VERSION;
+    let used = 1 + postcard::to_slice(
+        message,
+        raw.get_mut(1..1 + MAX_MESSAGE_LEN).unwrap_or(&mut []),
+    )
+    .map_err(|_| FrameError::TooLong)?
+    .len();
     let crc = tables::crc32(raw.get(..used).unwrap_or(&[]));
     tables::copy_bytes(
         raw.get_mut(used..used + 4).ok_or(FrameError::TooLong)?,
@@ -237,14 +256,20 @@ pub fn decode_frame<'a, T: Deserialize<'a>>(frame: &'a mut [u8]) -> Result<T, Fr
     }
     let decoded = cobs::decode_in_place(body).map_err(|_| FrameError::Cobs)?;
     let body: &'a [u8] = body.get(..decoded).ok_or(FrameError::Cobs)?;
-    if body.len() < 4 {
+    if body.len() < 5 {
         return Err(FrameError::TooShort);
     }
-    let (message, crc) = body.split_at(body.len() - 4);
+    let (covered, crc) = body.split_at(body.len() - 4);
     let mut stored = [0u8; 4];
     tables::copy_bytes(&mut stored, crc);
-    if u32::from_le_bytes(stored) != tables::crc32(message) {
+    if u32::from_le_bytes(stored) != tables::crc32(covered) {
         return Err(FrameError::Crc);
+    }
+    let Some((&version, message)) = covered.split_first() else {
+        return Err(FrameError::TooShort);
+    };
+    if version != LINK_VERSION {
+        return Err(FrameError::UnsupportedVersion { found: version });
     }
     match postcard::take_from_bytes(message) {
         Ok((value, [])) => Ok(value),

@@ -33,10 +33,7 @@
 //! active.
 
 use crate::store::{TableKey, UplinkError};
-use postcard::experimental::max_size::MaxSize;
-use tables::{
-    HEADER_LEN, LimitsTable, SettleBoundaryTable, SurrogateTable, TRAILER_LEN, TableKind, slots,
-};
+use tables::{TRAILER_LEN, TableKind, slots};
 
 /// Bytes of a record header.
 pub const RECORD_HEADER_LEN: usize = 24;
@@ -269,16 +266,8 @@ impl<B: AsRef<[u8]> + AsMut<[u8]>> Storage for SimulatedFlash<B> {
     }
 }
 
-/// The largest image of a kind.
-pub const fn max_image_len(kind: TableKind) -> usize {
-    HEADER_LEN
-        + TRAILER_LEN
-        + match kind {
-            TableKind::Surrogate => SurrogateTable::<f32>::POSTCARD_MAX_SIZE,
-            TableKind::Limits => LimitsTable::POSTCARD_MAX_SIZE,
-            TableKind::SettleBoundary => SettleBoundaryTable::POSTCARD_MAX_SIZE,
-        }
-}
+/// The largest image of a kind (the ICD's, [`tables::capacity::max_image_len`]).
+pub use tables::capacity::max_image_len;
 
 /// Where each slot's two banks are, for a page size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -268,16 +268,14 @@ fn trailing_bytes_after_a_message_are_rejected() {
     // both.
     let mut raw = postcard::to_allocvec(&Command::Commit).unwrap();
     raw.push(0x07);
-    raw.extend_from_slice(&tables::crc32(&raw).to_le_bytes());
-    let mut frame = cobs::encode_vec(&raw);
-    frame.push(0);
+    let mut frame = test_support::frame_of_body(&raw);
     assert_eq!(
         decode_frame::<Command<'_>>(&mut frame),
         Err(FrameError::Payload)
     );
 }
 
-/// Regression: a 1,038-byte frame carrying a 1,024-byte chunk after
+/// Regression: a 1,039-byte frame (1,038 before the version byte) carrying a 1,024-byte chunk after
 /// `Begin { total: 2000 }` was acknowledged and the chunk stored, although
 /// frames are at most `MAX_FRAME_LEN` and chunks at most `MAX_CHUNK_LEN`
 /// bytes (`encode_frame` itself refuses such a message).
@@ -306,7 +304,7 @@ fn over_length_frames_and_chunks_are_refused_with_their_own_errors() {
         offset: 0,
         data: &data,
     });
-    assert_eq!(frame.len(), 1038);
+    assert_eq!(frame.len(), 1039);
     let mut reply = vec![0u8; MAX_FRAME_LEN];
     let len = handle_frame(
         &mut store,
@@ -319,7 +317,7 @@ fn over_length_frames_and_chunks_are_refused_with_their_own_errors() {
     assert_eq!(
         telemetry,
         Telemetry::FrameRejected(FrameError::FrameTooLong {
-            len: 1038,
+            len: 1039,
             capacity: MAX_FRAME_LEN as u32
         })
     );
@@ -420,4 +418,82 @@ fn the_largest_messages_fit_their_derived_bounds_and_a_frame() {
         assert!(!frame(message).is_empty());
     }
     const { assert!(MAX_TELEMETRY_LEN <= MAX_MESSAGE_LEN && MAX_COMMAND_LEN <= MAX_MESSAGE_LEN) };
+}
+
+/// The README's test vector (tables/README.md, Uplink frames): the
+/// upload of the golden limits image in chunks of 64 bytes, frame by
+/// frame, byte for byte; and the sizes the ICD states.
+#[test]
+fn the_wire_bytes_and_sizes_are_the_icd_s() {
+    fn hex(bytes: &[u8]) -> String {
+        bytes
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+    let image = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tables/data/golden/limits.bin"
+    ))
+    .unwrap();
+    let key = TableKey {
+        kind: TableKind::Limits,
+        table_id: 0,
+    };
+    let frames: Vec<String> = fsw_core::link::upload_commands(key, &image, 64)
+        .map(|command| hex(&test_support::frame(&command)))
+        .collect();
+    assert_eq!(
+        frames,
+        [
+            "02 82 02 02 06 69 7d 19 ee 3a 00",
+            "03 82 01 07 40 44 54 42 4c 01 02 02 01 01 01 01 02 07 01 01 02 29 01 01 05 80 3b b1 6a 01 01 01 01 20 01 02 03 04 05 06 07 08 09 0a 0b 0c 0d 0e 0f 10 11 12 13 14 15 16 17 18 19 1a 1b 1c 1d 1e 1f 02 01 06 01 23 88 45 e5 00",
+            "08 82 01 40 29 02 03 04 01 01 01 01 01 03 ae 42 01 01 01 01 01 07 c8 42 cd cc cc 3d 01 03 c8 41 01 11 16 43 66 66 66 3f 80 02 bb cd f1 ff a9 7a ac ac 00",
+            "07 82 02 1a 89 62 a6 00",
+            "04 82 03 02 05 77 7d 64 56 00",
+        ]
+    );
+    // The kind in a slot key is the header's code: Limits = 2.
+    assert_eq!(
+        postcard::to_allocvec(&Command::Activate { key }).unwrap(),
+        [3, 2, 0]
+    );
+    assert_eq!(
+        hex(&test_support::frame(&fsw_core::link::Telemetry::Ack)),
+        "02 82 05 36 e8 6c 48 00"
+    );
+    assert_eq!(MAX_FRAME_LEN, 328);
+    assert_eq!(fsw_core::link::MAX_MESSAGE_LEN, 320);
+    assert_eq!(fsw_core::link::MAX_CHUNK_LEN, 256);
+    assert_eq!(fsw_core::link::LINK_VERSION, 0x82);
+}
+
+/// A frame of the first protocol (no version byte: the message's first
+/// byte, a command tag, where the version goes) is refused as a version
+/// mismatch, and the store answers it so.
+#[test]
+fn a_frame_of_the_first_protocol_is_refused_by_its_version() {
+    let message = postcard::to_allocvec(&Command::Commit).unwrap();
+    let mut old = message.clone();
+    old.extend_from_slice(&tables::crc32(&message).to_le_bytes());
+    let mut frame = cobs::encode_vec(&old);
+    frame.push(0);
+    assert_eq!(
+        decode_frame::<Command<'_>>(&mut frame.clone()),
+        Err(FrameError::UnsupportedVersion { found: 2 })
+    );
+    let mut store = test_support::store();
+    let mut reply = vec![0u8; MAX_FRAME_LEN];
+    let len = handle_frame(
+        &mut store,
+        &mut fsw_core::DecisionWorkspace::new(),
+        &mut frame,
+        &mut reply,
+    )
+    .unwrap();
+    assert_eq!(
+        decode_frame::<Telemetry<'_>>(&mut reply[..len]).unwrap(),
+        Telemetry::FrameRejected(FrameError::UnsupportedVersion { found: 2 })
+    );
 }

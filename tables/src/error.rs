@@ -119,7 +119,7 @@ impl core::fmt::Display for Field {
             Field::MaxMeanImpactAngle => f.write_str("maximum mean impact angle"),
             Field::MaxFootprint => f.write_str("maximum 3σ footprint"),
             Field::MinSettleProbability => f.write_str("required settle probability"),
-            Field::OutputIndex => f.write_str("an output index of the limits"),
+            Field::OutputIndex => f.write_str("output index of the limits"),
             Field::SampleCount => f.write_str("quasi-Monte Carlo sample count"),
             Field::ImpactAngleLower => f.write_str("lower end of the impact-angle interval"),
             Field::ImpactAngleUpper => f.write_str("upper end of the impact-angle interval"),
@@ -283,7 +283,8 @@ pub enum TableError {
         capacity: u32,
     },
     /// The header's table id is not the slot of the table's content (a
-    /// settle boundary's id must be its surface model's).
+    /// settle boundary's id must be its surface model's). Not a slot of
+    /// the kind at all: [`TableError::NoSlot`].
     #[error(
         "table id {table_id} is not the slot of this table's content, which belongs in slot {expected}"
     )]
@@ -292,5 +293,16 @@ pub enum TableError {
         table_id: u16,
         /// The slot the content belongs in.
         expected: u16,
+    },
+    /// The header's table id is no slot of its kind (surrogates and
+    /// limits have slots 0 and 1, settle boundaries 0, 1 and 2).
+    #[error("table id {table_id} is no slot of a {kind:?} table (its slots are 0 to {last})")]
+    NoSlot {
+        /// The kind in the header.
+        kind: TableKind,
+        /// Table id in the header.
+        table_id: u16,
+        /// The kind's last slot.
+        last: u16,
     },
 }

@@ -25,17 +25,7 @@ const OFFSET_CREATION_TIME: usize = 20;
 const OFFSET_PROVENANCE: usize = 28;
 
 /// The kind of a table, byte 6 of the header.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Hash,
-    serde::Serialize,
-    serde::Deserialize,
-    postcard::experimental::max_size::MaxSize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[repr(u8)]
 pub enum TableKind {
@@ -69,6 +59,33 @@ impl TableKind {
     pub fn code(self) -> u8 {
         self as u8
     }
+}
+
+/// A kind is written as its header code (one byte, `1` Surrogate, `2`
+/// Limits, `3` SettleBoundary) wherever it is serialised: in the uplink's
+/// slot keys and telemetry as in the image header and the flash record.
+/// One numbering, everywhere.
+impl serde::Serialize for TableKind {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_u8(self.code())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for TableKind {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let code = <u8 as serde::Deserialize>::deserialize(deserializer)?;
+        TableKind::from_code(code).ok_or_else(|| {
+            <D::Error as serde::de::Error>::invalid_value(
+                serde::de::Unexpected::Unsigned(u64::from(code)),
+                &"a table kind code: 1, 2 or 3",
+            )
+        })
+    }
+}
+
+impl postcard::experimental::max_size::MaxSize for TableKind {
+    /// One byte: postcard writes a `u8` as itself.
+    const POSTCARD_MAX_SIZE: usize = 1;
 }
 
 /// What the ground says about a table besides its content: identity,
@@ -179,6 +196,15 @@ impl TableHeader {
             || take::<2>(header, OFFSET_RESERVED_2) != [0, 0]
         {
             return Err(TableError::ReservedNotZero);
+        }
+        let table_id = u16::from_le_bytes(take(header, OFFSET_TABLE_ID));
+        let slots = crate::ids::slots(kind);
+        if usize::from(table_id) >= slots {
+            return Err(TableError::NoSlot {
+                kind,
+                table_id,
+                last: u16::try_from(slots.saturating_sub(1)).unwrap_or(u16::MAX),
+            });
         }
         Ok(TableHeader {
             kind,

@@ -113,6 +113,14 @@ pub fn encode<T: TablePayload>(
     buf: &mut [u8],
 ) -> Result<usize, TableError> {
     let len = encoded_len(table)?;
+    let slots = crate::ids::slots(T::KIND);
+    if usize::from(meta.table_id) >= slots {
+        return Err(TableError::NoSlot {
+            kind: T::KIND,
+            table_id: meta.table_id,
+            last: saturating_u32(slots.saturating_sub(1)) as u16,
+        });
+    }
     table.check_slot(meta.table_id)?;
     let Some(out) = buf.get_mut(..len) else {
         return Err(TableError::BufferTooSmall {
@@ -171,6 +179,14 @@ pub fn read_header(bytes: &[u8]) -> Result<TableHeader, TableError> {
             len: saturating_u32(bytes.len()),
         });
     }
+    let over = |capacity: usize| TableError::DimensionOverCapacity {
+        dimension: Dimension::ImageLength,
+        value: saturating_u32(bytes.len()),
+        capacity: saturating_u32(capacity),
+    };
+    if bytes.len() > MAX_IMAGE_LEN {
+        return Err(over(MAX_IMAGE_LEN));
+    }
     let header = TableHeader::parse(bytes)?;
     let actual_payload = bytes.len() - HEADER_LEN - TRAILER_LEN;
     if header.payload_len as usize != actual_payload {
@@ -178,6 +194,10 @@ pub fn read_header(bytes: &[u8]) -> Result<TableHeader, TableError> {
             declared_payload: header.payload_len,
             actual_payload: saturating_u32(actual_payload),
         });
+    }
+    let kind_capacity = crate::capacity::max_image_len(header.kind);
+    if bytes.len() > kind_capacity {
+        return Err(over(kind_capacity));
     }
     Ok(header)
 }

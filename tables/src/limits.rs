@@ -112,8 +112,13 @@ fn positive_finite(value: f32, field: Field) -> Result<(), TableError> {
 impl TablePayload for LimitsTable {
     const KIND: TableKind = TableKind::Limits;
 
-    fn check_declared_dimensions(_payload: &[u8]) -> Result<(), TableError> {
-        Ok(())
+    /// The sample count (the last field, at a fixed offset: every field
+    /// before it is fixed-size but the two ids and the output indices)
+    /// is the limits' one dimension: checked before the rest.
+    fn check_declared_dimensions(payload: &[u8]) -> Result<(), TableError> {
+        let table: LimitsTable =
+            postcard::from_bytes(payload).map_err(|_| TableError::PayloadMalformed)?;
+        check_sample_count(table.sample_count)
     }
 
     fn validate(&self) -> Result<(), TableError> {
@@ -164,23 +169,28 @@ impl TablePayload for LimitsTable {
                 field: Field::MinSettleProbability,
             });
         }
-        if self.sample_count == 0 {
-            return Err(TableError::DimensionZero {
-                dimension: Dimension::Samples,
-            });
-        }
-        if self.sample_count < MIN_QMC_SAMPLES {
-            return Err(TableError::OutOfRange {
-                field: Field::SampleCount,
-            });
-        }
-        if self.sample_count > MAX_QMC_SAMPLES {
-            return Err(TableError::DimensionOverCapacity {
-                dimension: Dimension::Samples,
-                value: u32::from(self.sample_count),
-                capacity: u32::from(MAX_QMC_SAMPLES),
-            });
-        }
-        Ok(())
+        check_sample_count(self.sample_count)
     }
+}
+
+/// The sample count: not zero, within capacity, at least the minimum.
+fn check_sample_count(sample_count: u16) -> Result<(), TableError> {
+    if sample_count == 0 {
+        return Err(TableError::DimensionZero {
+            dimension: Dimension::Samples,
+        });
+    }
+    if sample_count > MAX_QMC_SAMPLES {
+        return Err(TableError::DimensionOverCapacity {
+            dimension: Dimension::Samples,
+            value: u32::from(sample_count),
+            capacity: u32::from(MAX_QMC_SAMPLES),
+        });
+    }
+    if sample_count < MIN_QMC_SAMPLES {
+        return Err(TableError::OutOfRange {
+            field: Field::SampleCount,
+        });
+    }
+    Ok(())
 }

@@ -111,6 +111,11 @@ impl TablePayload for SettleBoundaryTable {
         }
         let (leading, _) = postcard::take_from_bytes::<Leading>(payload)
             .map_err(|_| TableError::PayloadMalformed)?;
+        if leading.count == 0 {
+            return Err(TableError::DimensionZero {
+                dimension: Dimension::SettleCoefficients,
+            });
+        }
         if leading.count as usize > MAX_SETTLE_COEFFICIENTS {
             return Err(TableError::DimensionOverCapacity {
                 dimension: Dimension::SettleCoefficients,
@@ -144,7 +149,10 @@ impl TablePayload for SettleBoundaryTable {
             });
         }
         if lo >= hi {
-            return Err(TableError::EmptyBox { input: 0 });
+            // The interval is empty: its upper end is out of range.
+            return Err(TableError::OutOfRange {
+                field: Field::ImpactAngleUpper,
+            });
         }
         if self.coefficients_m_s.is_empty() {
             return Err(TableError::DimensionZero {

@@ -452,19 +452,6 @@ fn check_parts<S: TableScalar>(
             });
         }
     }
-    // One flat pass each for the common case (every value good); the
-    // per-term passes only to name the culprit.
-    if !coefficients.clone().all(|value| value.finite()) {
-        let position = coefficients.clone().position(|value| !value.finite());
-        if let Some(position) = position {
-            return Err(TableError::NonFinite {
-                field: Field::Coefficient {
-                    term: u16::try_from(position / m.max(1)).unwrap_or(u16::MAX),
-                    output: u8::try_from(position % m.max(1)).unwrap_or(u8::MAX),
-                },
-            });
-        }
-    }
     let max_degree = declared.max_degree;
     if multi_indices.iter().any(|&k| k > max_degree) {
         for (term, index) in (0u16..).zip(multi_indices.chunks_exact(d)) {
@@ -482,15 +469,28 @@ fn check_parts<S: TableScalar>(
     // quadratic search (an early exit per pair: at 1,600 terms about
     // 1.3 M comparisons), which sorting would replace only at the cost
     // of a scratch permutation the size of the table.
-    if is_canonical(multi_indices, d) {
-        return Ok(());
+    if !is_canonical(multi_indices, d) {
+        for (second, later) in (0u16..).zip(multi_indices.chunks_exact(d)) {
+            let earlier = multi_indices.chunks_exact(d).take(usize::from(second));
+            if let Some(first) = (0u16..).zip(earlier).find(|(_, e)| *e == later) {
+                return Err(TableError::DuplicateMultiIndex {
+                    first: first.0,
+                    second,
+                });
+            }
+        }
     }
-    for (second, later) in (0u16..).zip(multi_indices.chunks_exact(d)) {
-        let earlier = multi_indices.chunks_exact(d).take(usize::from(second));
-        if let Some(first) = (0u16..).zip(earlier).find(|(_, e)| *e == later) {
-            return Err(TableError::DuplicateMultiIndex {
-                first: first.0,
-                second,
+    // The coefficients (field 8) after the multi-indices (field 7): values
+    // are checked in payload order. One flat pass for the common case
+    // (every value good); the per-term pass only to name the culprit.
+    if !coefficients.clone().all(|value| value.finite()) {
+        let position = coefficients.clone().position(|value| !value.finite());
+        if let Some(position) = position {
+            return Err(TableError::NonFinite {
+                field: Field::Coefficient {
+                    term: u16::try_from(position / m.max(1)).unwrap_or(u16::MAX),
+                    output: u8::try_from(position % m.max(1)).unwrap_or(u8::MAX),
+                },
             });
         }
     }

@@ -547,11 +547,31 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     #[test]
-    fn surrogate_round_trips(table in arb_surrogate(), id in any::<u16>()) {
+    fn surrogate_round_trips(table in arb_surrogate(), id in 0u16..2) {
         let image = encode_vec(&table, id);
         let (header, decoded) = decode::<SurrogateTable<f32>>(&image).unwrap();
         prop_assert_eq!(header.meta.table_id, id);
         prop_assert_eq!(decoded, table);
+    }
+
+    /// An id that has no slot of its kind is refused by the encoder and,
+    /// in an image made anyway, by the decoder: one rule for every kind.
+    #[test]
+    fn ids_without_a_slot_are_refused_both_ways(id in 2u16..) {
+        let mut buf = vec![0u8; tables::capacity::MAX_IMAGE_LEN];
+        let meta = test_support::meta(id);
+        let refused = matches!(
+            tables::encode(&meta, &golden_surrogate(), &mut buf),
+            Err(TableError::NoSlot { .. })
+        );
+        prop_assert!(refused, "the encoder wrote an image for id {}", id);
+        let mut image = test_support::image(&golden_surrogate(), 0);
+        image[8..10].copy_from_slice(&id.to_le_bytes());
+        test_support::fix_crc(&mut image);
+        prop_assert_eq!(
+            decode::<SurrogateTable<f32>>(&image).unwrap_err(),
+            TableError::NoSlot { kind: TableKind::Surrogate, table_id: id, last: 1 }
+        );
     }
 
     #[test]
@@ -571,7 +591,7 @@ proptest! {
             sample_count: samples,
             ..golden_limits()
         };
-        let image = encode_vec(&table, 3);
+        let image = encode_vec(&table, 1);
         prop_assert_eq!(decode::<LimitsTable>(&image).unwrap().1, table);
     }
 

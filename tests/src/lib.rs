@@ -429,10 +429,20 @@ pub fn frame<T: serde::Serialize>(message: &T) -> Vec<u8> {
     buf
 }
 
-/// A frame of `message` built by hand: COBS(postcard ‖ CRC-32) ‖ 0, with
-/// none of `encode_frame`'s limits (for tests of what the link refuses).
+/// A frame of `message` built by hand: COBS(version ‖ postcard ‖ CRC-32)
+/// ‖ 0, with none of `encode_frame`'s limits (for tests of what the link
+/// refuses).
 pub fn unchecked_frame<T: serde::Serialize>(message: &T) -> Vec<u8> {
-    let mut raw = postcard::to_allocvec(message).expect("message serialises");
+    frame_of_body(&postcard::to_allocvec(message).expect("message serialises"))
+}
+
+/// A frame around the message bytes `message` built by hand, written
+/// from the ICD (tables/README.md, Uplink frames): the version byte
+/// [`fsw_core::link::LINK_VERSION`], the bytes, the CRC-32 of both
+/// little-endian, COBS, the terminating zero.
+pub fn frame_of_body(message: &[u8]) -> Vec<u8> {
+    let mut raw = vec![fsw_core::link::LINK_VERSION];
+    raw.extend_from_slice(message);
     let crc = tables::crc32(&raw);
     raw.extend_from_slice(&crc.to_le_bytes());
     let mut frame = cobs::encode_vec(&raw);
