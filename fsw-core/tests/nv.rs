@@ -450,3 +450,76 @@ fn the_host_store_is_an_opened_empty_store() {
     );
     assert!(reopened.active_limits(DecisionPoint::Deployment).is_none());
 }
+
+/// The README's flash layout and record vector (tables/README.md,
+/// Non-volatile records), and a flash-dump reader written from it alone:
+/// the bank offsets at the reference page size, the record header of the
+/// golden limits image byte for byte, and the image found through it.
+#[test]
+fn the_flash_layout_and_record_are_the_icd_s() {
+    use fsw_core::nv::{NvLayout, REFERENCE_PAGE_LEN, all_keys};
+    let layout = NvLayout::new(REFERENCE_PAGE_LEN);
+    assert_eq!(REFERENCE_PAGE_LEN, 2048);
+    let offsets: Vec<(u8, u16, usize, usize)> = all_keys()
+        .map(|k| {
+            (
+                k.kind.code(),
+                k.table_id,
+                layout.bank_offset(k, 0).unwrap(),
+                layout.bank_offset(k, 1).unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        offsets,
+        [
+            (1, 0, 0, 71_680),
+            (1, 1, 143_360, 215_040),
+            (2, 0, 286_720, 288_768),
+            (2, 1, 290_816, 292_864),
+            (3, 0, 294_912, 296_960),
+            (3, 1, 299_008, 301_056),
+            (3, 2, 303_104, 305_152),
+        ]
+    );
+    assert_eq!(layout.total_len(), 307_200);
+    let image = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tables/data/golden/limits.bin"
+    ))
+    .unwrap();
+    let mut store = test_support::store();
+    let key = fsw_core::TableKey {
+        kind: tables::TableKind::Limits,
+        table_id: 0,
+    };
+    test_support::upload_direct(&mut store, key, &image, 0).unwrap();
+    let dump = store.storage().contents().to_vec();
+    assert_eq!(
+        dump[286_720..286_744],
+        [
+            0x44, 0x54, 0x4e, 0x56, 0x02, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x69, 0x00,
+            0x00, 0x00, 0xbb, 0xcd, 0xf1, 0xff, 0x0f, 0x02, 0x61, 0x2d
+        ]
+    );
+    // The reader of the ICD: per bank, magic, header CRC over bytes 0..20,
+    // fields little-endian, the image `shift` bytes after the header.
+    let read = |bank: usize| -> Option<(u32, Vec<u8>)> {
+        let r = &dump[bank..bank + 24];
+        let u32_at = |at: usize| u32::from_le_bytes(r[at..at + 4].try_into().unwrap());
+        if &r[0..4] != b"DTNV" || u32_at(20) != tables::crc32(&r[..20]) {
+            return None;
+        }
+        let (kind, shift, id) = (r[4], usize::from(r[5]), u16::from_le_bytes([r[6], r[7]]));
+        assert_eq!((kind, shift, id), (2, 0, 0));
+        let (sequence, len, image_crc) = (u32_at(8), u32_at(12) as usize, u32_at(16));
+        let start = bank + 24 + shift;
+        let image = dump[start..start + len].to_vec();
+        assert_eq!(u32::from_le_bytes(image[len - 4..].try_into().unwrap()), image_crc);
+        Some((sequence, image))
+    };
+    let (sequence, found) = read(286_720).unwrap();
+    assert_eq!(sequence, 1);
+    assert_eq!(found, image);
+    assert!(read(288_768).is_none(), "the other bank is erased");
+}

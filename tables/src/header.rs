@@ -7,7 +7,7 @@ use crate::error::TableError;
 pub const MAGIC: [u8; 4] = *b"DTBL";
 /// Format version this crate writes and accepts. Bumped on any change to the
 /// byte layout of the header or of any payload.
-pub const FORMAT_VERSION: u16 = 1;
+pub const FORMAT_VERSION: u16 = 2;
 /// Header length in bytes.
 pub const HEADER_LEN: usize = 60;
 /// Trailer (CRC-32) length in bytes.
