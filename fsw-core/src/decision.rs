@@ -76,6 +76,10 @@ impl Reasons {
     /// The surrogate conditioned on the navigated inputs needs more terms
     /// than the decision holds ([`crate::conditioned::MAX_CONDITIONED_TERMS`]).
     pub const CONDITIONED_CAPACITY: Reasons = Reasons(1 << 14);
+    /// An active table's image in storage no longer matches the checksum
+    /// taken when its CRC was verified (a bit flipped after activation or
+    /// boot): the table is not used (see [`crate::store::TableStore::verify_active`]).
+    pub const CORRUPTED_TABLE: Reasons = Reasons(1 << 15);
 
     /// No reason.
     pub const NONE: Reasons = Reasons(0);
@@ -215,6 +219,17 @@ pub fn decide<S: Storage>(
         reasons.insert(Reasons::NO_LIMITS);
         return no_go(reasons);
     };
+    // Every table read in place is checked against the checksum taken
+    // when its CRC was verified: a bit flipped in storage since then is a
+    // NO-GO, never used.
+    let limits_key = crate::TableKey {
+        kind: tables::TableKind::Limits,
+        table_id: point.id(),
+    };
+    if !store.verify_active(limits_key) {
+        reasons.insert(Reasons::CORRUPTED_TABLE);
+        return no_go(reasons);
+    }
     let limits = &limits.table;
     let surrogate = limits
         .surrogate()
@@ -222,6 +237,23 @@ pub fn decide<S: Storage>(
     let boundary = limits
         .settle_boundary()
         .and_then(|model| store.active_settle_boundary(model));
+    let corrupted = limits.surrogate().is_some_and(|p| {
+        surrogate.is_some()
+            && !store.verify_active(crate::TableKey {
+                kind: tables::TableKind::Surrogate,
+                table_id: p.id(),
+            })
+    }) || limits.settle_boundary().is_some_and(|m| {
+        boundary.is_some()
+            && !store.verify_active(crate::TableKey {
+                kind: tables::TableKind::SettleBoundary,
+                table_id: m.id(),
+            })
+    });
+    if corrupted {
+        reasons.insert(Reasons::CORRUPTED_TABLE);
+        return no_go(reasons);
+    }
     if surrogate.is_none() {
         reasons.insert(Reasons::NO_SURROGATE);
     }

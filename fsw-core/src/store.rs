@@ -246,6 +246,37 @@ struct ActiveRecord {
     sequence: u32,
     image_len: u32,
     meta: TableMeta,
+    /// [`image_checksum`] of the image, taken right after its CRC was
+    /// verified (at boot or activation).
+    checksum: u64,
+}
+
+/// A word checksum of an image (Fletcher's construction over
+/// little-endian 32-bit words, the last one zero-padded: `a = Σ w`, `b =
+/// Σ a`, both mod 2³²), for re-checking an image in storage at every
+/// decision. Any change of one bit changes `a`; a change of two words
+/// that cancels in `a` changes `b`. Its cost on the Cortex-M4F is a few
+/// instructions a word (measured in `scripts/firmware-bench.sh`), where
+/// the table-driven CRC-32 is about seven a byte: the CRC is what
+/// establishes an image (at commit and at boot), the checksum what keeps
+/// it honest afterwards.
+pub fn image_checksum(image: &[u8]) -> u64 {
+    let (mut a, mut b) = (0u32, 0u32);
+    let mut words = image.chunks_exact(4);
+    for word in &mut words {
+        let mut bytes = [0u8; 4];
+        tables::copy_bytes(&mut bytes, word);
+        a = a.wrapping_add(u32::from_le_bytes(bytes));
+        b = b.wrapping_add(a);
+    }
+    let rest = words.remainder();
+    if !rest.is_empty() {
+        let mut bytes = [0u8; 4];
+        tables::copy_bytes(&mut bytes, rest);
+        a = a.wrapping_add(u32::from_le_bytes(bytes));
+        b = b.wrapping_add(a);
+    }
+    (u64::from(b) << 32) | u64::from(a)
 }
 
 /// The upload being received or committed: its bank, and the first bytes
@@ -456,6 +487,9 @@ impl<S: Storage> TableStore<S> {
                 .and_then(|image| validate_image(key, image));
             match validated {
                 Ok(header) => {
+                    let checksum = self
+                        .record_image(key, bank, record.shift, record.image_len)
+                        .map_or(0, image_checksum);
                     if let Some(slot) = slot_index(key).and_then(|i| self.active.get_mut(i)) {
                         *slot = Some(ActiveRecord {
                             bank: u8::try_from(bank).unwrap_or(0),
@@ -463,6 +497,7 @@ impl<S: Storage> TableStore<S> {
                             sequence: record.sequence,
                             image_len: record.image_len,
                             meta: header.meta,
+                            checksum,
                         });
                     }
                     return Restored::Loaded {
@@ -502,6 +537,28 @@ impl<S: Storage> TableStore<S> {
             record.shift,
             record.image_len,
         )
+    }
+
+    /// Whether the active image of slot `key` in storage still has the
+    /// checksum taken when its CRC was verified (at boot or activation);
+    /// false for an empty slot. [`crate::decide`] checks every table it
+    /// reads this way: a bit flipped in storage after the image was
+    /// verified gives a NO-GO (`CORRUPTED_TABLE`), and at the next boot
+    /// the image fails its CRC and the slot's other record, if valid, is
+    /// restored.
+    pub fn verify_active(&self, key: TableKey) -> bool {
+        match (self.active_record(key), self.active_image(key)) {
+            (Some(record), Some(image)) => image_checksum(image) == record.checksum,
+            _ => false,
+        }
+    }
+
+    /// The storage, writable: writes through it bypass every rule of the
+    /// store (staging, validation, records). For fault injection only (a
+    /// bit flipped in flash after boot, in tests and the simulators);
+    /// never the way a table gets in.
+    pub fn storage_mut_for_fault_injection(&mut self) -> &mut S {
+        &mut self.storage
     }
 
     /// The storage (its contents are what a reset would find).
@@ -791,6 +848,7 @@ impl<S: Storage> TableStore<S> {
         let image = self
             .record_image(key, bank, shift, image_len)
             .ok_or(UplinkError::NotPersisted)?;
+        let checksum = image_checksum(image);
         let record = RecordHeader {
             key,
             shift,
@@ -811,6 +869,7 @@ impl<S: Storage> TableStore<S> {
                 sequence: record.sequence,
                 image_len,
                 meta: header.meta,
+                checksum,
             });
         }
         Ok(())

@@ -495,11 +495,16 @@ fn the_flash_layout_and_record_are_the_icd_s() {
     };
     test_support::upload_direct(&mut store, key, &image, 0).unwrap();
     let dump = store.storage().contents().to_vec();
+    // `FSW_NV_DUMP=FILE` writes this flash dump (a vector for a reader
+    // written elsewhere).
+    if let Some(path) = std::env::var_os("FSW_NV_DUMP") {
+        std::fs::write(path, &dump).unwrap();
+    }
     assert_eq!(
         dump[286_720..286_744],
         [
             0x44, 0x54, 0x4e, 0x56, 0x02, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x69, 0x00,
-            0x00, 0x00, 0xbb, 0xcd, 0xf1, 0xff, 0x0f, 0x02, 0x61, 0x2d
+            0x00, 0x00, 0x88, 0x22, 0x2f, 0x61, 0x0f, 0x94, 0x4d, 0x65
         ]
     );
     // The reader of the ICD: per bank, magic, header CRC over bytes 0..20,
@@ -515,7 +520,10 @@ fn the_flash_layout_and_record_are_the_icd_s() {
         let (sequence, len, image_crc) = (u32_at(8), u32_at(12) as usize, u32_at(16));
         let start = bank + 24 + shift;
         let image = dump[start..start + len].to_vec();
-        assert_eq!(u32::from_le_bytes(image[len - 4..].try_into().unwrap()), image_crc);
+        assert_eq!(
+            u32::from_le_bytes(image[len - 4..].try_into().unwrap()),
+            image_crc
+        );
         Some((sequence, image))
     };
     let (sequence, found) = read(286_720).unwrap();

@@ -296,3 +296,59 @@ fn tables_given_directly_are_validated() {
     let decision = decide_tables(&bad_surrogate, &limits(), &boundary(), &[0.25]);
     assert_eq!(decision.reasons, Reasons::INVALID_TABLE);
 }
+
+/// A bit flipped in storage after the tables were verified (at their
+/// activation, then at the boot that restored them): the next decision is
+/// a NO-GO naming the corruption, for each of the three tables it reads;
+/// after another reset the image fails its CRC and is not restored.
+#[test]
+fn a_bit_flipped_in_a_table_after_activation_is_a_no_go() {
+    use fsw_core::nv::Storage;
+    use tables::TableKind;
+    for (kind, id) in [
+        (TableKind::Surrogate, 0),
+        (TableKind::Limits, 0),
+        (TableKind::SettleBoundary, 1),
+    ] {
+        let mut store = test_support::store();
+        install(&mut store, 0, &surrogate(0.0, 0.0, 0.0));
+        install(&mut store, 0, &limits());
+        install(&mut store, 1, &boundary());
+        assert!(store.verify_active(test_support::key(kind, id)));
+        // A reset: the tables are restored (CRC verified, checksums taken).
+        let mut store = fsw_core::store::TableStore::open(store.into_storage())
+            .unwrap()
+            .0;
+        let mut workspace = DecisionWorkspace::new();
+        let before = decide(&store, &mut workspace, DecisionPoint::Deployment, &[0.25]);
+        assert!(before.go, "{before:?}");
+        let key = test_support::key(kind, id);
+        let image = test_support::dump_all(&store, key).unwrap();
+        assert!(store.verify_active(key));
+        // One bit in the middle of the stored image.
+        let at = store
+            .storage()
+            .contents()
+            .windows(image.len())
+            .position(|w| w == image.as_slice())
+            .unwrap()
+            + image.len() / 2;
+        let flipped = store.storage().contents()[at] ^ 0x10;
+        store
+            .storage_mut_for_fault_injection()
+            .program(at, &[flipped])
+            .unwrap();
+        assert!(!store.verify_active(key), "{kind:?}");
+        let after = decide(&store, &mut workspace, DecisionPoint::Deployment, &[0.25]);
+        assert!(!after.go, "{kind:?}: {after:?}");
+        assert!(
+            after.reasons.contains(Reasons::CORRUPTED_TABLE),
+            "{kind:?}: {after:?}"
+        );
+        // After a reset the flipped image fails its CRC: not restored.
+        let reopened = fsw_core::store::TableStore::open(store.into_storage())
+            .unwrap()
+            .0;
+        assert!(reopened.active_meta(key).is_none(), "{kind:?}");
+    }
+}

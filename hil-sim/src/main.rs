@@ -301,8 +301,11 @@ fn sil_or_merge(args: SilArgs, shards: Option<&[(PathBuf, ShardRecord)]>) -> Res
         println!("{} samples", args.samples * surfaces.len() as u64);
         return Ok(true);
     }
+    // Large stacks: the flight model holds fixed-capacity tables by value
+    // (as `ground`'s worker pool does).
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
+        .stack_size(32 << 20)
         .build()
         .map_err(|e| format!("--threads: {e}"))?;
     let scenario = ground_harness::scenario::Scenario::load(args.scenario.as_deref())

@@ -560,7 +560,7 @@ pub const MARGIN_NAMES: [&str; 5] = [
 ];
 
 /// Names of the reason bits.
-pub const REASON_NAMES: [(Reasons, &str); 15] = [
+pub const REASON_NAMES: [(Reasons, &str); 16] = [
     (Reasons::NO_LIMITS, "no limits"),
     (Reasons::NO_SURROGATE, "no surrogate"),
     (Reasons::NO_SETTLE_BOUNDARY, "no settle boundary"),
@@ -576,6 +576,7 @@ pub const REASON_NAMES: [(Reasons, &str); 15] = [
     (Reasons::SETTLE_PROBABILITY, "settle probability"),
     (Reasons::INVALID_TABLE, "invalid table"),
     (Reasons::CONDITIONED_CAPACITY, "conditioned capacity"),
+    (Reasons::CORRUPTED_TABLE, "corrupted table"),
 ];
 
 /// The names of the set bits of `reasons`.

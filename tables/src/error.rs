@@ -156,7 +156,10 @@ pub enum TableError {
     #[error("the image does not start with the magic \"DTBL\"")]
     BadMagic,
     /// The format version is not [`FORMAT_VERSION`](crate::FORMAT_VERSION).
-    #[error("format version {found} is not the supported version {}", crate::FORMAT_VERSION)]
+    #[error(
+        "format version {found} is not the supported version {}",
+        crate::FORMAT_VERSION
+    )]
     UnsupportedVersion {
         /// Version found in the header.
         found: u16,

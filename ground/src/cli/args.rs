@@ -47,6 +47,12 @@ macro_rules! flag_value_as_displayed {
 }
 flag_value_as_displayed!(u16, u32, u64, usize, i32, i64, &str, String, &String);
 
+/// Stack of each worker thread: the table builders hold fixed-capacity
+/// flight tables by value (a full surrogate table is ~120 KB in f64), and
+/// an unoptimised build copies them several times; rayon's default (the
+/// platform's 2 MiB) overflowed in a debug build of `tables build`.
+pub const WORKER_STACK_BYTES: usize = 32 << 20;
+
 /// How many threads `--threads` may ask for: four per hardware thread.
 pub fn max_threads() -> usize {
     4 * std::thread::available_parallelism().map_or(1, usize::from)
@@ -71,6 +77,7 @@ pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError
     };
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
+        .stack_size(WORKER_STACK_BYTES)
         .build()
         .map_err(|e| CliError::Other(format!("--threads {threads}: {e}")))
 }
