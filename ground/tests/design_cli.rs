@@ -322,3 +322,179 @@ fn point_robust_and_validate_chain_through_their_design_files() {
     assert!(!output.status.success());
     assert!(String::from_utf8_lossy(&output.stderr).contains("--scenario"));
 }
+
+#[test]
+fn every_value_of_a_design_file_is_checked_by_every_reader_naming_the_file_and_field() {
+    let root = scratch("design-values");
+    let point = root.join("point");
+    let output = ground(&[
+        "design",
+        "point",
+        "--max-braking-time-h",
+        "1.5",
+        "--max-braking-lead-h",
+        "0.5",
+        "--quiet",
+        "--out",
+        point.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(point.join("design.json")).unwrap();
+    let good: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let map = root.join("map");
+    let output = ground(&[
+        "gamma-map",
+        "--speed-min-cm-s",
+        "2",
+        "--speed-max-cm-s",
+        "10",
+        "--speed-step-cm-s",
+        "4",
+        "--angle-max-deg",
+        "60",
+        "--angle-step-deg",
+        "30",
+        "--level",
+        "1",
+        "--check-cells",
+        "2:0",
+        "--check-samples",
+        "4",
+        "--quiet",
+        "--out",
+        map.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for (pointer, value, field) in [
+        (
+            "/decision/deployment/magnitude_cm_s",
+            serde_json::json!(-5.0),
+            "decision.deployment.magnitude_cm_s = -5",
+        ),
+        (
+            "/decision/deployment/magnitude_cm_s",
+            serde_json::json!(-1e300),
+            "decision.deployment.magnitude_cm_s = -1e300",
+        ),
+        (
+            "/decision/braking/magnitude_cm_s",
+            serde_json::json!(1e30),
+            "decision.braking.magnitude_cm_s = 1e30",
+        ),
+        (
+            "/decision/braking_time_h",
+            serde_json::json!(-1.0),
+            "decision.braking_time_h = -1",
+        ),
+        (
+            "/decision/braking_time_h",
+            serde_json::json!(500.0),
+            "decision.braking_time_h = 500",
+        ),
+        ("/window_h", serde_json::json!(0.0), "window_h = 0"),
+        (
+            "/deployment/distance_m",
+            serde_json::json!(0.5),
+            "deployment.distance_m = 0.5",
+        ),
+        (
+            "/target/latitude_deg",
+            serde_json::json!("north"),
+            "target.latitude_deg = \"north\"",
+        ),
+    ] {
+        let mut bad = good.clone();
+        *bad.pointer_mut(pointer).unwrap() = value;
+        let file = root.join("bad.json");
+        std::fs::write(&file, serde_json::to_string_pretty(&bad).unwrap()).unwrap();
+        let f = file.to_str().unwrap();
+        let m = map.to_str().unwrap();
+        let out = root.join("out");
+        let o = out.to_str().unwrap();
+        for args in [
+            vec![
+                "design", "robust", "--point", f, "--map", m, "--quiet", "--out", o,
+            ],
+            vec![
+                "design",
+                "validate",
+                "--designs",
+                f,
+                "--samples",
+                "4",
+                "--quiet",
+                "--out",
+                o,
+            ],
+            vec![
+                "tables", "build", "--design", f, "--map", m, "--quiet", "--out", o,
+            ],
+        ] {
+            let output = ground(&args);
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(1), "{args:?}: {stderr}");
+            assert!(
+                stderr.contains("bad.json") && stderr.contains(field),
+                "{args:?}: {stderr}"
+            );
+            for flag in ["--hours", "--deployment-distance-m", "panicked"] {
+                assert!(!stderr.contains(flag), "{args:?}: {stderr}");
+            }
+            assert!(!out.exists(), "{args:?} wrote its --out");
+        }
+    }
+}
+
+#[test]
+fn a_validation_without_dispersion_draws_its_point_mass_ellipses() {
+    let root = scratch("zero-dispersion");
+    let point = root.join("point");
+    let output = ground(&[
+        "design",
+        "point",
+        "--max-braking-time-h",
+        "1.5",
+        "--max-braking-lead-h",
+        "0.5",
+        "--quiet",
+        "--out",
+        point.to_str().unwrap(),
+    ]);
+    assert!(output.status.success());
+    let out = root.join("validate");
+    let output = ground(&[
+        "design",
+        "validate",
+        "--designs",
+        point.join("design.json").to_str().unwrap(),
+        "--samples",
+        "6",
+        "--position-3sigma-m",
+        "0",
+        "--magnitude-3sigma-percent",
+        "0",
+        "--pointing-3sigma-deg",
+        "0",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    ground_harness::result_dir::verify(&out).unwrap();
+    test_support::assert_files(
+        &out,
+        &["landing_sites.png", "summary.md", "validation.json"],
+    );
+}
