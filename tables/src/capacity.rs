@@ -58,10 +58,11 @@ pub const MAX_PAYLOAD_LEN: usize = {
 /// Upper bound of any table image (header + payload + CRC), in bytes.
 pub const MAX_IMAGE_LEN: usize = crate::HEADER_LEN + MAX_PAYLOAD_LEN + crate::TRAILER_LEN;
 
-/// Upper bound of an image of `kind` (header + the kind's largest payload
-/// + CRC), in bytes: 71,197 for a surrogate, 110 for limits, 206 for a
-/// settle boundary (pinned by a test). [`crate::decode_header`] refuses a
-/// longer image before it reads its payload.
+/// Upper bound of an image of `kind` (the header, the kind's largest
+/// payload and the CRC), in bytes: 71,197 for a surrogate, 110 for
+/// limits, 206 for a settle boundary (pinned by a test).
+/// [`crate::decode_header`] refuses a longer image before it reads its
+/// payload.
 pub const fn max_image_len(kind: crate::TableKind) -> usize {
     use postcard::experimental::max_size::MaxSize;
     crate::HEADER_LEN

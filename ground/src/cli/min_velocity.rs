@@ -147,7 +147,7 @@ fn axis(
     }
     // The count is checked before anything is allocated.
     let intervals = ((stop - start) / step + 1e-9).floor();
-    if !(intervals < MAX_AXIS_POINTS as f64) {
+    if intervals.is_nan() || intervals >= MAX_AXIS_POINTS as f64 {
         return Err(argument(
             flag,
             format_number(step),

@@ -208,7 +208,7 @@ fn run_build(args: BuildArgs) -> Result<(), CliError> {
             ),
         ));
     }
-    let mut uncertainty: UncertaintyModel = design.uncertainty.clone();
+    let mut uncertainty: UncertaintyModel = design.uncertainty;
     if let Some(v) = args.position_3sigma_m {
         uncertainty.position_3sigma_m =
             check_flag("--position-3sigma-m", v, ranges::POSITION_SIGMA_M)?;
