@@ -50,3 +50,24 @@ for file in "$out"/sil/*; do
     cmp "$file" "$out/sil-merged/$(basename "$file")"
 done
 echo "merged SIL identical to the single run: $(ls "$out/sil" | wc -l) files"
+echo "== two campaigns (seeds 1 and 2) started together into one empty --out: exactly one runs, the other is refused"
+mkdir -p "$out/race"
+status=()
+for seed in 1 2; do
+    "$bin/hil-sim" sil --scenario "$scenario" --tables "$out/tables" \
+        --design "$out/design/design.json" --samples 20 --seed "$seed" --quiet \
+        --out "$out/race/sil" > "$out/race/seed-$seed.log" 2>&1 &
+    status+=($!)
+done
+ok=0
+for k in 0 1; do
+    if wait "${status[$k]}"; then ok=$((ok + 1)); winner=$((k + 1)); fi
+done
+[ "$ok" = 1 ] || { echo "FAIL: $ok of the two concurrent campaigns succeeded"; exit 1; }
+loser=$((3 - winner))
+grep -q -E "in use by process|holds a finished run" "$out/race/seed-$loser.log" ||
+    { echo "FAIL: the refused campaign does not say why:"; cat "$out/race/seed-$loser.log"; exit 1; }
+grep -q "\"seed\": $winner" "$out/race/sil/spec.json" ||
+    { echo "FAIL: the directory does not hold the campaign that succeeded"; exit 1; }
+"$ground" tables show "$out/tables/limits_braking.bin" > /dev/null
+echo "seed $winner ran, seed $loser was refused: $(head -c 120 "$out/race/seed-$loser.log")"

@@ -154,6 +154,162 @@ pub struct ValidationStatistics {
     pub position_sigma_m: Option<[f64; 3]>,
 }
 
+/// How one statistic of a validation is read from its
+/// [`ValidationStatistics`].
+#[derive(Debug, Clone, Copy)]
+pub enum StatisticValue {
+    /// A count.
+    Count(fn(&ValidationStatistics) -> usize),
+    /// A fraction with its binomial σ (`with_sigma`: the σ also in the
+    /// CSV).
+    Fraction {
+        /// The fraction.
+        of: fn(&ValidationStatistics) -> &Fraction,
+        /// Whether the CSV has its σ column.
+        with_sigma: bool,
+    },
+    /// A mean ± 1σ, if any sample had it.
+    MeanSigma(fn(&ValidationStatistics) -> Option<MeanSigma>),
+    /// Two values (major × minor), if any.
+    Pair(fn(&ValidationStatistics) -> Option<(f64, f64)>),
+    /// One value, if any.
+    Value(fn(&ValidationStatistics) -> Option<f64>),
+}
+
+/// One statistic of a validation, declared once: its CSV columns, its
+/// summary-table title and how it is written. `ground design validate`
+/// writes `validation.csv` and the Markdown table from [`STATISTICS`], in
+/// this order (the JSON is [`ValidationStatistics`] itself).
+#[derive(Debug, Clone, Copy)]
+pub struct Statistic {
+    /// CSV column names (units in them), one per value.
+    pub csv: &'static [&'static str],
+    /// Title of its column in the summary table (with the unit), or `None`
+    /// when the summary does not show it.
+    pub title: Option<&'static str>,
+    /// Decimals in the summary.
+    pub decimals: usize,
+    /// Its value.
+    pub value: StatisticValue,
+}
+
+/// Every statistic of a validation, in column order.
+pub const STATISTICS: [Statistic; 10] = [
+    Statistic {
+        csv: &["samples"],
+        title: None,
+        decimals: 0,
+        value: StatisticValue::Count(|s| s.samples),
+    },
+    Statistic {
+        csv: &["touched_down", "touched_down_sigma"],
+        title: Some("touched down"),
+        decimals: 2,
+        value: StatisticValue::Fraction {
+            of: |s| &s.touched_down,
+            with_sigma: true,
+        },
+    },
+    Statistic {
+        csv: &["settled", "settled_sigma"],
+        title: Some("settled"),
+        decimals: 2,
+        value: StatisticValue::Fraction {
+            of: |s| &s.settled,
+            with_sigma: true,
+        },
+    },
+    Statistic {
+        csv: &["before_braking"],
+        title: Some("before braking"),
+        decimals: 2,
+        value: StatisticValue::Fraction {
+            of: |s| &s.before_braking,
+            with_sigma: false,
+        },
+    },
+    Statistic {
+        csv: &["latitude_mean_deg", "latitude_sigma_deg"],
+        title: Some("latitude (deg)"),
+        decimals: 3,
+        value: StatisticValue::MeanSigma(|s| s.latitude_deg),
+    },
+    Statistic {
+        csv: &["longitude_mean_deg", "longitude_sigma_deg"],
+        title: Some("longitude (deg)"),
+        decimals: 3,
+        value: StatisticValue::MeanSigma(|s| s.longitude_deg),
+    },
+    Statistic {
+        csv: &["impact_angle_mean_deg", "impact_angle_sigma_deg"],
+        title: Some("impact angle (deg)"),
+        decimals: 3,
+        value: StatisticValue::MeanSigma(|s| s.impact_angle_deg),
+    },
+    Statistic {
+        csv: &["speed_mean_cm_s", "speed_sigma_cm_s"],
+        title: Some("touchdown speed (cm/s)"),
+        decimals: 3,
+        value: StatisticValue::MeanSigma(|s| s.speed_cm_s),
+    },
+    Statistic {
+        csv: &["footprint_major_3sigma_m", "footprint_minor_3sigma_m"],
+        title: Some("3σ footprint (m)"),
+        decimals: 1,
+        value: StatisticValue::Pair(|s| s.footprint_3sigma_m),
+    },
+    Statistic {
+        csv: &["mean_miss_m"],
+        title: Some("mean miss (m)"),
+        decimals: 1,
+        value: StatisticValue::Value(|s| s.mean_miss_m),
+    },
+];
+
+impl Statistic {
+    /// Its CSV values (shortest round-trip numbers; empty when absent).
+    pub fn csv_values(&self, s: &ValidationStatistics) -> Vec<String> {
+        let pair = |v: Option<(f64, f64)>| {
+            v.map_or([String::new(), String::new()], |(a, b)| {
+                [a.to_string(), b.to_string()]
+            })
+        };
+        match self.value {
+            StatisticValue::Count(of) => vec![of(s).to_string()],
+            StatisticValue::Fraction { of, with_sigma } => {
+                let f = of(s);
+                let mut values = vec![f.fraction.to_string()];
+                if with_sigma {
+                    values.push(f.sigma.to_string());
+                }
+                values
+            }
+            StatisticValue::MeanSigma(of) => pair(of(s).map(|v| (v.mean, v.sigma))).to_vec(),
+            StatisticValue::Pair(of) => pair(of(s)).to_vec(),
+            StatisticValue::Value(of) => vec![of(s).map_or(String::new(), |v| v.to_string())],
+        }
+    }
+
+    /// Its cell in the summary table (`–` when absent).
+    pub fn summary_cell(&self, s: &ValidationStatistics) -> String {
+        let d = self.decimals;
+        match self.value {
+            StatisticValue::Count(of) => of(s).to_string(),
+            StatisticValue::Fraction { of, .. } => {
+                let f = of(s);
+                format!("{:.d$} ± {:.d$} %", 100.0 * f.fraction, 100.0 * f.sigma)
+            }
+            StatisticValue::MeanSigma(of) => of(s).map_or("–".into(), |v| {
+                format!("{:.d$} ± {:.d$}", v.mean, v.sigma)
+            }),
+            StatisticValue::Pair(of) => {
+                of(s).map_or("–".into(), |(a, b)| format!("{a:.d$} × {b:.d$}"))
+            }
+            StatisticValue::Value(of) => of(s).map_or("–".into(), |v| format!("{v:.d$}")),
+        }
+    }
+}
+
 /// The rock model of a surface model with the scenario's fitted tilts.
 pub fn rocks_of(tilts: &RockTilts, surface: SurfaceModel) -> Option<ContactRockModel> {
     let model = match surface {
@@ -476,5 +632,72 @@ pub fn statistics(problem: &DesignProblem, samples: &[ValidationSample]) -> Vali
         footprint_3sigma_m: footprint,
         mean_miss_m: mean_miss,
         mean_distance_m: mean_distance,
+    }
+}
+
+#[cfg(test)]
+mod statistic_tests {
+    use super::*;
+
+    /// Every statistic gives as many CSV values as it names columns, with
+    /// and without its optional values, and the columns are unique.
+    #[test]
+    fn each_statistic_writes_one_value_per_column() {
+        let full = ValidationStatistics {
+            samples: 10,
+            touched_down: Fraction::of(7, 10),
+            settled: Fraction::of(5, 10),
+            before_braking: Fraction::of(1, 10),
+            outcomes: Vec::new(),
+            latitude_deg: Some(MeanSigma {
+                mean: 1.0,
+                sigma: 0.5,
+            }),
+            longitude_deg: Some(MeanSigma {
+                mean: 90.0,
+                sigma: 2.0,
+            }),
+            speed_cm_s: Some(MeanSigma {
+                mean: 6.0,
+                sigma: 1.0,
+            }),
+            impact_angle_deg: Some(MeanSigma {
+                mean: 20.0,
+                sigma: 5.0,
+            }),
+            footprint_3sigma_m: Some((30.0, 10.0)),
+            mean_miss_m: Some(4.5),
+            mean_distance_m: Some(12.0),
+            position_sigma_m: Some([1.0, 2.0, 3.0]),
+        };
+        let empty = ValidationStatistics {
+            latitude_deg: None,
+            longitude_deg: None,
+            speed_cm_s: None,
+            impact_angle_deg: None,
+            footprint_3sigma_m: None,
+            mean_miss_m: None,
+            ..full.clone()
+        };
+        let mut names = std::collections::BTreeSet::new();
+        for statistic in STATISTICS {
+            for s in [&full, &empty] {
+                assert_eq!(
+                    statistic.csv_values(s).len(),
+                    statistic.csv.len(),
+                    "{:?}",
+                    statistic.csv
+                );
+            }
+            for name in statistic.csv {
+                assert!(names.insert(*name), "{name} twice");
+            }
+        }
+        let settled = STATISTICS
+            .iter()
+            .find(|s| s.csv[0] == "settled")
+            .unwrap_or(&STATISTICS[0]);
+        assert_eq!(settled.summary_cell(&full), "50.00 ± 15.81 %");
+        assert_eq!(settled.csv_values(&full), ["0.5", "0.15811388300841897"]);
     }
 }
