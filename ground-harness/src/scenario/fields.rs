@@ -26,6 +26,9 @@ pub struct FieldSpec {
     /// What the field means, in one line (also the comment above its key in
     /// the default scenario file).
     pub doc: &'static str,
+    /// Whether the default scenario file may leave it out (an override, or
+    /// a field of a model the default does not use).
+    pub optional: bool,
 }
 
 impl FieldSpec {
@@ -47,7 +50,7 @@ const MAX_STOKES: f64 = 1.0;
 
 /// The gravity fields of one body.
 macro_rules! gravity_fields {
-    ($body:literal) => {
+    ($body:literal, $balmino_optional:literal) => {
         [
             FieldSpec {
                 path: concat!("bodies.", $body, ".gravity.model"),
@@ -55,6 +58,7 @@ macro_rules! gravity_fields {
                 unit: "",
                 range: None,
                 doc: "Gravity model: \"point-mass\", \"spherical-harmonics\" or \"ellipsoid\" (exact homogeneous ellipsoid of extents_m, valid down to the surface).",
+                optional: false,
             },
             FieldSpec {
                 path: concat!("bodies.", $body, ".gravity.coefficients"),
@@ -62,6 +66,7 @@ macro_rules! gravity_fields {
                 unit: "",
                 range: None,
                 doc: "Spherical-harmonic coefficients: \"balmino\" (derived from extents_m, Balmino 1994) or \"explicit\" (cosine and sine rows).",
+                optional: $balmino_optional,
             },
             FieldSpec {
                 path: concat!("bodies.", $body, ".gravity.degree"),
@@ -69,6 +74,7 @@ macro_rules! gravity_fields {
                 unit: "",
                 range: Some(ValidRange::closed(0.0, 16.0, "")),
                 doc: "Degree and order of the Balmino series.",
+                optional: $balmino_optional,
             },
             FieldSpec {
                 path: concat!("bodies.", $body, ".gravity.reference_radius_m"),
@@ -76,6 +82,7 @@ macro_rules! gravity_fields {
                 unit: "m",
                 range: Some(ValidRange::open_closed(0.0, MAX_EXTENT_M, "m")),
                 doc: "Reference radius R of explicit coefficients (m); default Balmino's radius of the extents.",
+                optional: true,
             },
             FieldSpec {
                 path: concat!("bodies.", $body, ".gravity.cosine"),
@@ -83,6 +90,7 @@ macro_rules! gravity_fields {
                 unit: "",
                 range: Some(ValidRange::closed(-MAX_STOKES, MAX_STOKES, "")),
                 doc: "Explicit unnormalised C_nm rows [[C00], [C10, C11], [C20, C21, C22], ...], C00 = 1.",
+                optional: true,
             },
             FieldSpec {
                 path: concat!("bodies.", $body, ".gravity.sine"),
@@ -90,13 +98,16 @@ macro_rules! gravity_fields {
                 unit: "",
                 range: Some(ValidRange::closed(-MAX_STOKES, MAX_STOKES, "")),
                 doc: "Explicit unnormalised S_nm rows of the same shape as cosine (default all zero; S_n0 = 0).",
+                optional: true,
             },
         ]
     };
 }
 
-const DIDYMOS_GRAVITY: [FieldSpec; 6] = gravity_fields!("didymos");
-const DIMORPHOS_GRAVITY: [FieldSpec; 6] = gravity_fields!("dimorphos");
+const DIDYMOS_GRAVITY: [FieldSpec; 6] = gravity_fields!("didymos", false);
+// The default scenario gives Dimorphos the exact ellipsoid: its Balmino
+// series fields are not in the default file.
+const DIMORPHOS_GRAVITY: [FieldSpec; 6] = gravity_fields!("dimorphos", true);
 
 /// Beta shape parameters of a rock model's tilt.
 macro_rules! beta_fields {
@@ -108,6 +119,7 @@ macro_rules! beta_fields {
                 unit: "",
                 range: Some(ValidRange::open_closed(0.0, 1000.0, "")),
                 doc: concat!("Beta shape parameter alpha of the ", $what, " tilt."),
+                optional: false,
             },
             FieldSpec {
                 path: concat!("surface.rock_tilt.", $model, ".beta"),
@@ -115,6 +127,7 @@ macro_rules! beta_fields {
                 unit: "",
                 range: Some(ValidRange::open_closed(0.0, 1000.0, "")),
                 doc: concat!("Beta shape parameter beta of the ", $what, " tilt."),
+                optional: false,
             },
         ]
     };
@@ -123,14 +136,16 @@ macro_rules! beta_fields {
 const NOMINAL_TILT: [FieldSpec; 2] = beta_fields!("nominal", "nominal rocks'");
 const FLAT_TILT: [FieldSpec; 2] = beta_fields!("flat", "flat rocks'");
 
-/// Every field other than the gravity and rock-tilt groups, in file order.
-const FIELDS: [FieldSpec; 25] = [
+/// Every field other than the gravity and rock-tilt groups, in file order
+/// (a slice: adding a field is adding its entry).
+const FIELDS: &[FieldSpec] = &[
     FieldSpec {
         path: "description",
         label: "description",
         unit: "",
         range: None,
         doc: "One-line description of the parameter set (not inherited).",
+        optional: false,
     },
     FieldSpec {
         path: "base",
@@ -138,6 +153,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: None,
         doc: "Scenario this file starts from: an embedded name or a path relative to this file.",
+        optional: true,
     },
     FieldSpec {
         path: "system.mass_kg",
@@ -145,6 +161,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "kg",
         range: Some(ValidRange::open_closed(0.0, 1e18, "kg")),
         doc: "Total mass of Didymos and Dimorphos (kg); reported beside n²L³, the dynamics do not use it.",
+        optional: false,
     },
     FieldSpec {
         path: "system.mass_ratio",
@@ -152,6 +169,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: Some(ValidRange::open_closed(0.0, 0.5, "")),
         doc: "Mass ratio μ = m_Dimorphos / (m_Didymos + m_Dimorphos).",
+        optional: false,
     },
     FieldSpec {
         path: "system.separation_m",
@@ -159,6 +177,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "m",
         range: Some(ValidRange::open_closed(0.0, 1e6, "m")),
         doc: "Distance between the centres of mass (m): the CR3BP length unit L.",
+        optional: false,
     },
     FieldSpec {
         path: "system.period_h",
@@ -166,6 +185,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "h",
         range: Some(ValidRange::open_closed(0.0, 1e4, "h")),
         doc: "Period of the circular mutual orbit (h): the CR3BP time unit is P/(2π).",
+        optional: false,
     },
     FieldSpec {
         path: "bodies.didymos.extents_m",
@@ -173,6 +193,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "m",
         range: Some(ValidRange::open_closed(0.0, MAX_EXTENT_M, "m")),
         doc: "Full axes [2a, 2b, 2c] of Didymos' ellipsoidal shape (m), longest first, along its body x, y, z axes (z the spin axis); also the surface of a crash.",
+        optional: false,
     },
     FieldSpec {
         path: "bodies.didymos.rotation_period_h",
@@ -180,6 +201,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "h",
         range: Some(ValidRange::open_closed(0.0, 1e4, "h")),
         doc: "Sidereal rotation period of Didymos (h), prograde about the orbit normal; its body frame turns relative to the synodic frame at 2π/P_rot − n.",
+        optional: false,
     },
     FieldSpec {
         path: "bodies.didymos.initial_phase_deg",
@@ -187,6 +209,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "deg",
         range: Some(ValidRange::closed(-360.0, 360.0, "deg")),
         doc: "Angle of Didymos' body x axis from the synodic x axis at t = 0 (deg, about +z).",
+        optional: false,
     },
     FieldSpec {
         path: "bodies.didymos.spinning",
@@ -194,6 +217,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: None,
         doc: "false freezes Didymos in the synodic frame at initial_phase_deg (the source paper's simplification).",
+        optional: false,
     },
     FieldSpec {
         path: "bodies.dimorphos.extents_m",
@@ -201,6 +225,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "m",
         range: Some(ValidRange::open_closed(0.0, MAX_EXTENT_M, "m")),
         doc: "Full axes [2a, 2b, 2c] of Dimorphos' ellipsoidal shape (m), longest first, along the synodic x, y, z axes (tidally locked, long axis towards Didymos); also the contact surface.",
+        optional: false,
     },
     FieldSpec {
         path: "surface.restitution",
@@ -208,6 +233,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: Some(ValidRange::closed(0.0, 1.0, "")),
         doc: "Range [lower, upper] of the coefficient of restitution ε: the uncertain interval of the analyses.",
+        optional: false,
     },
     FieldSpec {
         path: "surface.restitution_nominal",
@@ -215,6 +241,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: Some(ValidRange::closed(0.0, 1.0, "")),
         doc: "Nominal coefficient of restitution, inside surface.restitution.",
+        optional: false,
     },
     FieldSpec {
         path: "surface.rocks",
@@ -222,6 +249,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: None,
         doc: "Rocks perturbing the surface normal at each impact: \"off\" (smooth), \"nominal\" (b/a = 0.7, c/a = 0.44) or \"flat\" (b/a = 0.9, c/a = 0.2).",
+        optional: false,
     },
     FieldSpec {
         path: "surface.friction_coefficient",
@@ -229,6 +257,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: Some(ValidRange::closed(0.0, 2.0, "")),
         doc: "Coulomb friction coefficient μ of a bounce: the tangential speed drops by μ times the normal impulse, to zero at most; 0 keeps it (the literature's bounce law).",
+        optional: false,
     },
     FieldSpec {
         path: "surface.settle_speed_mm_s",
@@ -236,6 +265,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "mm/s",
         range: Some(ValidRange::open_closed(0.0, 100.0, "mm/s")),
         doc: "A trajectory settles when its post-impact speed relative to the surface falls below this (mm/s).",
+        optional: false,
     },
     FieldSpec {
         path: "surface.settle_criterion",
@@ -243,6 +273,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: None,
         doc: "Which post-impact speed is compared: \"full-speed\" (normal and tangential) or \"normal-speed\" (the literature's, which lets sliding landers settle).",
+        optional: false,
     },
     FieldSpec {
         path: "surface.max_bounces",
@@ -250,6 +281,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: Some(ValidRange::closed(1.0, 100_000.0, "")),
         doc: "A trajectory still bouncing at this many impacts ends as still hopping, never as settled.",
+        optional: false,
     },
     FieldSpec {
         path: "integrator.rtol",
@@ -257,6 +289,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: Some(ValidRange::closed(1e-14, 0.1, "")),
         doc: "DOP853 relative tolerance of every state component (dimensionless).",
+        optional: false,
     },
     FieldSpec {
         path: "integrator.atol",
@@ -264,6 +297,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "",
         range: Some(ValidRange::open_closed(0.0, 1.0, "")),
         doc: "DOP853 absolute tolerance of every state component (dimensionless: position in L, velocity in L·n).",
+        optional: false,
     },
     FieldSpec {
         path: "outcome.escape_radius_m",
@@ -271,6 +305,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "m",
         range: Some(ValidRange::open_closed(0.0, 1e8, "m")),
         doc: "A trajectory has escaped beyond this distance from the barycentre (m); must exceed deployment_distance_m.",
+        optional: false,
     },
     FieldSpec {
         path: "outcome.final_time_h",
@@ -278,6 +313,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "h",
         range: Some(ValidRange::open_closed(0.0, 1000.0, "h")),
         doc: "Propagation span after the first touchdown or after deployment, depending on the analysis (h).",
+        optional: false,
     },
     FieldSpec {
         path: "outcome.deployment_distance_m",
@@ -285,6 +321,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "m",
         range: Some(ValidRange::open_closed(0.0, 1e7, "m")),
         doc: "Distance of the deployment point from the barycentre (m).",
+        optional: false,
     },
     FieldSpec {
         path: "navigation.position_3sigma_m",
@@ -292,6 +329,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "m",
         range: Some(ValidRange::closed(0.0, 1000.0, "m")),
         doc: "Navigation knowledge error of the position per synodic axis at the decision points, 3σ (m).",
+        optional: false,
     },
     FieldSpec {
         path: "navigation.velocity_3sigma_mm_s",
@@ -299,6 +337,7 @@ const FIELDS: [FieldSpec; 25] = [
         unit: "mm/s",
         range: Some(ValidRange::closed(0.0, 100.0, "mm/s")),
         doc: "Navigation knowledge error of the velocity per synodic axis at the decision points, 3σ (mm/s).",
+        optional: false,
     },
 ];
 
@@ -325,5 +364,6 @@ pub fn field(path: &str) -> FieldSpec {
             unit: "",
             range: None,
             doc: "",
+            optional: false,
         })
 }

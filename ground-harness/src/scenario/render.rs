@@ -82,8 +82,11 @@ struct Section<'a, 'b> {
 }
 
 impl Section<'_, '_> {
+    /// `label` in its column and `value` after it; a label as wide as the
+    /// column or wider keeps two spaces before its value.
     fn line(&mut self, label: &str, value: impl fmt::Display) -> fmt::Result {
-        writeln!(self.f, "  {label:<LABEL_WIDTH$}{value}")
+        let width = LABEL_WIDTH.max(label.chars().count() + 2);
+        writeln!(self.f, "  {label:<width$}{value}")
     }
 
     /// The field at `path`, under its label from the field table.

@@ -895,27 +895,33 @@ fn the_field_table_describes_every_key_and_the_default_file_repeats_it() {
         }
     }
     // Every field the default file can hold is documented there; the
-    // others belong to explicit coefficients or overrides.
-    let optional = [
-        "base",
-        "bodies.dimorphos.gravity.coefficients",
-        "bodies.dimorphos.gravity.degree",
-        "bodies.didymos.gravity.reference_radius_m",
-        "bodies.didymos.gravity.cosine",
-        "bodies.didymos.gravity.sine",
-        "bodies.dimorphos.gravity.reference_radius_m",
-        "bodies.dimorphos.gravity.cosine",
-        "bodies.dimorphos.gravity.sine",
-    ];
+    // table flags the others (explicit coefficients, overrides).
     for spec in fields::all() {
         assert!(
-            documented.contains(spec.path) || optional.contains(&spec.path),
-            "`{}` is in the table but not in the default file",
+            documented.contains(spec.path) || spec.optional,
+            "`{}` is in the table but not in the default file, and not flagged optional",
             spec.path
         );
         if let Some(range) = spec.range {
             let (lo, hi) = range.ends();
             assert!(lo.is_finite() && hi.is_finite() && lo < hi, "{}", spec.path);
         }
+    }
+}
+
+#[test]
+fn a_long_label_keeps_its_distance_from_its_value() {
+    let scenario = Scenario::load(None).unwrap();
+    let text = scenario.render_resolved();
+    assert!(
+        text.contains("navigation position error (3σ per axis)  10 m"),
+        "{text}"
+    );
+    for spec in fields::all() {
+        assert!(
+            !text.contains(&format!("{}{}", spec.label, "1")) || spec.label.ends_with(' '),
+            "{} runs into its value",
+            spec.label
+        );
     }
 }

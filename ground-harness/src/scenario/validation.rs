@@ -6,7 +6,7 @@ use super::Scenario;
 use super::error::FieldError;
 use super::fields::{FieldSpec, field};
 use super::measured::Measured;
-use super::parameters::{BetaParameters, CoefficientSource, GravityKind, GravitySpec};
+use super::parameters::{CoefficientSource, GravityKind, GravitySpec};
 use crate::valid_range::ValidRange;
 pub(super) use crate::valid_range::format_number;
 
@@ -63,16 +63,6 @@ impl Checker {
                 format!("expected a 1σ uncertainty in {range}"),
             );
         }
-    }
-
-    /// A measured scalar and its sigma; returns the value if it is valid.
-    fn measured(&mut self, path: &str, quantity: &Measured<f64>) -> Option<f64> {
-        let spec = field(path);
-        let ok = self.in_range(path, &spec, quantity.value);
-        if let Some(sigma) = quantity.sigma {
-            self.sigma(&format!("{path}.sigma"), &spec, sigma);
-        }
-        ok.then_some(quantity.value)
     }
 
     /// Full axes of an ellipsoid (m), longest first; returns the semi-axes
@@ -242,11 +232,6 @@ impl Checker {
             }
         }
     }
-
-    fn beta(&mut self, path: &str, parameters: BetaParameters) {
-        self.number(&format!("{path}.alpha"), parameters.alpha);
-        self.number(&format!("{path}.beta"), parameters.beta);
-    }
 }
 
 fn format_rows(rows: &[Vec<f64>]) -> String {
@@ -254,26 +239,64 @@ fn format_rows(rows: &[Vec<f64>]) -> String {
     format!("[{}]", items.join(", "))
 }
 
-/// Every invalid value of `scenario`, in file order; empty if all are valid.
+/// The table's scalar fields — a number, or a measured value with its σ —
+/// checked from the scenario's own serialisation, in table order, so that
+/// a new scalar field needs only its table entry. Returns the paths found
+/// invalid. Structured fields (the extents, the restitution range, the
+/// gravity models, names and switches) are checked by [`field_errors`]
+/// itself; the gravity group is left to it too, since which of its fields
+/// apply depends on the model.
+fn table_scalars(check: &mut Checker, scenario: &Scenario) -> Vec<&'static str> {
+    let document = serde_json::to_value(scenario).unwrap_or_default();
+    // JSON has no NaN or infinity: serde_json writes them as null, so a
+    // null where a number belongs is a value that is not finite.
+    let number = |value: &serde_json::Value| match value {
+        serde_json::Value::Number(n) => n.as_f64(),
+        serde_json::Value::Null => Some(f64::NAN),
+        _ => None,
+    };
+    let mut invalid = Vec::new();
+    for spec in super::fields::all() {
+        if spec.range.is_none() || spec.path.contains(".gravity.") {
+            continue;
+        }
+        let pointer = format!("/{}", spec.path.replace('.', "/"));
+        let Some(value) = document.pointer(&pointer) else {
+            continue;
+        };
+        let ok = match value {
+            serde_json::Value::Object(table) => match table.get("value").and_then(number) {
+                Some(x) => {
+                    let ok = check.in_range(spec.path, spec, x);
+                    if let Some(sigma) = table.get("sigma").and_then(number) {
+                        check.sigma(&format!("{}.sigma", spec.path), spec, sigma);
+                    }
+                    ok
+                }
+                None => true,
+            },
+            other => number(other).is_none_or(|x| check.in_range(spec.path, spec, x)),
+        };
+        if !ok {
+            invalid.push(spec.path);
+        }
+    }
+    invalid
+}
+
+/// Every invalid value of `scenario`: the table's scalars (in table
+/// order), then the structured fields and the checks across fields; empty
+/// if all are valid.
 pub(super) fn field_errors(scenario: &Scenario) -> Vec<FieldError> {
     let mut check = Checker::default();
+    let invalid = table_scalars(&mut check, scenario);
+    let valid = |path: &str| !invalid.contains(&path);
 
     let system = &scenario.system;
-    check.measured("system.mass_kg", &system.mass_kg);
-    check.measured("system.mass_ratio", &system.mass_ratio);
-    let separation = check.measured("system.separation_m", &system.separation_m);
-    check.measured("system.period_h", &system.period_h);
+    let separation = valid("system.separation_m").then_some(system.separation_m.value);
 
     let didymos = &scenario.bodies.didymos;
     let didymos_axes = check.extents("bodies.didymos.extents_m", &didymos.extents_m);
-    check.measured(
-        "bodies.didymos.rotation_period_h",
-        &didymos.rotation_period_h,
-    );
-    check.number(
-        "bodies.didymos.initial_phase_deg",
-        didymos.initial_phase_deg,
-    );
     check.gravity("bodies.didymos.gravity", &didymos.gravity);
 
     let dimorphos = &scenario.bodies.dimorphos;
@@ -325,7 +348,7 @@ pub(super) fn field_errors(scenario: &Scenario) -> Vec<FieldError> {
         }
     };
     let nominal = surface.restitution_nominal;
-    if check.number("surface.restitution_nominal", nominal)
+    if valid("surface.restitution_nominal")
         && let Some((lower, upper)) = range
         && !(lower..=upper).contains(&nominal)
     {
@@ -338,24 +361,11 @@ pub(super) fn field_errors(scenario: &Scenario) -> Vec<FieldError> {
             ),
         );
     }
-    check.beta("surface.rock_tilt.nominal", surface.rock_tilt.nominal);
-    check.beta("surface.rock_tilt.flat", surface.rock_tilt.flat);
-    check.number("surface.friction_coefficient", surface.friction_coefficient);
-    check.number("surface.settle_speed_mm_s", surface.settle_speed_mm_s);
-    check.number("surface.max_bounces", f64::from(surface.max_bounces));
-
-    let integrator = &scenario.integrator;
-    check.number("integrator.rtol", integrator.rtol);
-    check.number("integrator.atol", integrator.atol);
-
     let outcome = &scenario.outcome;
-    let escape = check.number("outcome.escape_radius_m", outcome.escape_radius_m);
-    check.number("outcome.final_time_h", outcome.final_time_h);
-    let deployment = check.number(
-        "outcome.deployment_distance_m",
-        outcome.deployment_distance_m,
-    );
-    if escape && deployment && outcome.escape_radius_m <= outcome.deployment_distance_m {
+    if valid("outcome.escape_radius_m")
+        && valid("outcome.deployment_distance_m")
+        && outcome.escape_radius_m <= outcome.deployment_distance_m
+    {
         check.push(
             "outcome.escape_radius_m",
             format_number(outcome.escape_radius_m),
@@ -365,13 +375,5 @@ pub(super) fn field_errors(scenario: &Scenario) -> Vec<FieldError> {
             ),
         );
     }
-    check.number(
-        "navigation.position_3sigma_m",
-        scenario.navigation.position_3sigma_m,
-    );
-    check.number(
-        "navigation.velocity_3sigma_mm_s",
-        scenario.navigation.velocity_3sigma_mm_s,
-    );
     check.errors
 }
