@@ -326,53 +326,12 @@ fn point_robust_and_validate_chain_through_their_design_files() {
 #[test]
 fn every_value_of_a_design_file_is_checked_by_every_reader_naming_the_file_and_field() {
     let root = scratch("design-values");
-    let point = root.join("point");
-    let output = ground(&[
-        "design",
-        "point",
-        "--max-braking-time-h",
-        "1.5",
-        "--max-braking-lead-h",
-        "0.5",
-        "--quiet",
-        "--out",
-        point.to_str().unwrap(),
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let text = std::fs::read_to_string(point.join("design.json")).unwrap();
+    let design =
+        test_support::small_point_design(env!("CARGO_BIN_EXE_ground"), &root.join("point"));
+    let text = std::fs::read_to_string(design).unwrap();
     let good: serde_json::Value = serde_json::from_str(&text).unwrap();
     let map = root.join("map");
-    let output = ground(&[
-        "gamma-map",
-        "--speed-min-cm-s",
-        "2",
-        "--speed-max-cm-s",
-        "10",
-        "--speed-step-cm-s",
-        "4",
-        "--angle-max-deg",
-        "60",
-        "--angle-step-deg",
-        "30",
-        "--level",
-        "1",
-        "--check-cells",
-        "2:0",
-        "--check-samples",
-        "4",
-        "--quiet",
-        "--out",
-        map.to_str().unwrap(),
-    ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    test_support::small_gamma_map(env!("CARGO_BIN_EXE_ground"), &map, &[]);
     for (pointer, value, field) in [
         (
             "/decision/deployment/magnitude_cm_s",
@@ -456,25 +415,14 @@ fn every_value_of_a_design_file_is_checked_by_every_reader_naming_the_file_and_f
 #[test]
 fn a_validation_without_dispersion_draws_its_point_mass_ellipses() {
     let root = scratch("zero-dispersion");
-    let point = root.join("point");
-    let output = ground(&[
-        "design",
-        "point",
-        "--max-braking-time-h",
-        "1.5",
-        "--max-braking-lead-h",
-        "0.5",
-        "--quiet",
-        "--out",
-        point.to_str().unwrap(),
-    ]);
-    assert!(output.status.success());
+    let design =
+        test_support::small_point_design(env!("CARGO_BIN_EXE_ground"), &root.join("point"));
     let out = root.join("validate");
     let output = ground(&[
         "design",
         "validate",
         "--designs",
-        point.join("design.json").to_str().unwrap(),
+        design.to_str().unwrap(),
         "--samples",
         "6",
         "--position-3sigma-m",

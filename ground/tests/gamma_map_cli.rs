@@ -240,15 +240,7 @@ fn a_finished_map_survives_a_fresh_run_a_second_run_and_a_kill() {
             .map(|t| t.lines().count())
             .unwrap_or(0)
     };
-    let started = std::time::Instant::now();
-    while rows(&partial) < 4 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it could be killed"
-        );
-        assert!(started.elapsed().as_secs() < 120, "no rows after 120 s");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    test_support::wait_for_lines(&mut child, &partial.join("cells.csv"), 4);
     let second = ground_owned(&slow_map_args(&out, "11"));
     assert!(!second.status.success());
     let stderr = String::from_utf8_lossy(&second.stderr);

@@ -225,12 +225,7 @@ fn a_killed_campaign_over_a_finished_one_leaves_it_whole_and_resumes() {
             .map(|t| t.lines().count())
             .unwrap_or(0)
     };
-    let started = std::time::Instant::now();
-    while rows() < 50 {
-        assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
-        assert!(started.elapsed().as_secs() < 120);
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
+    test_support::wait_for_lines(&mut child, &partial.join("samples.csv"), 50);
     child.kill().unwrap();
     child.wait().unwrap();
     // The finished campaign, whole: its rows and its summary together.

@@ -66,41 +66,11 @@ const IMAGES: [&str; 7] = [
 
 /// A small point design and γ̃ map in `root` (`point/`, `map/`).
 fn design_and_map(root: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
-    let (point, map) = (root.join("point"), root.join("map"));
-    run(&[
-        "design",
-        "point",
-        "--max-braking-time-h",
-        "1.5",
-        "--max-braking-lead-h",
-        "0.5",
-        "--quiet",
-        "--out",
-        point.to_str().unwrap(),
-    ]);
-    run(&[
-        "gamma-map",
-        "--speed-min-cm-s",
-        "2",
-        "--speed-max-cm-s",
-        "10",
-        "--speed-step-cm-s",
-        "4",
-        "--angle-max-deg",
-        "60",
-        "--angle-step-deg",
-        "30",
-        "--level",
-        "1",
-        "--check-cells",
-        "2:0",
-        "--check-samples",
-        "4",
-        "--quiet",
-        "--out",
-        map.to_str().unwrap(),
-    ]);
-    (point.join("design.json"), map)
+    let design =
+        test_support::small_point_design(env!("CARGO_BIN_EXE_ground"), &root.join("point"));
+    let map = root.join("map");
+    test_support::small_gamma_map(env!("CARGO_BIN_EXE_ground"), &map, &[]);
+    (design, map)
 }
 
 /// Every file of `dir` with its bytes, by name.

@@ -769,3 +769,87 @@ pub mod reference {
         (mean, covariance)
     }
 }
+
+/// Runs `binary` with `args` and a fixed `SOURCE_DATE_EPOCH`; its stdout,
+/// or a panic with its stderr if it fails.
+pub fn run_ok(binary: &str, args: &[&str]) -> String {
+    let output = run_with_env(binary, args, &[("SOURCE_DATE_EPOCH", "1790000000")]);
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+/// A small point design by `ground` (braking within 1.5 h, lead at most
+/// 0.5 h) in `dir`; its design file.
+pub fn small_point_design(ground: &str, dir: &std::path::Path) -> std::path::PathBuf {
+    run_ok(
+        ground,
+        &[
+            "design",
+            "point",
+            "--max-braking-time-h",
+            "1.5",
+            "--max-braking-lead-h",
+            "0.5",
+            "--quiet",
+            "--out",
+            dir.to_str().expect("a UTF-8 path"),
+        ],
+    );
+    dir.join("design.json")
+}
+
+/// A coarse γ̃ map by `ground` (3 speeds × 3 angles, level 1, one check
+/// cell) in `dir`, with `extra` arguments.
+pub fn small_gamma_map(ground: &str, dir: &std::path::Path, extra: &[&str]) {
+    let mut args = vec![
+        "gamma-map",
+        "--speed-min-cm-s",
+        "2",
+        "--speed-max-cm-s",
+        "10",
+        "--speed-step-cm-s",
+        "4",
+        "--angle-max-deg",
+        "60",
+        "--angle-step-deg",
+        "30",
+        "--level",
+        "1",
+        "--check-cells",
+        "2:0",
+        "--check-samples",
+        "4",
+        "--quiet",
+        "--out",
+        dir.to_str().expect("a UTF-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    run_ok(ground, &args);
+}
+
+/// Waits (up to two minutes) until the file `file` has at least `lines`
+/// lines while `child` runs; panics if the child ends first.
+pub fn wait_for_lines(child: &mut std::process::Child, file: &std::path::Path, lines: usize) {
+    let count = || {
+        std::fs::read_to_string(file)
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    let started = std::time::Instant::now();
+    while count() < lines {
+        assert!(
+            child.try_wait().expect("the child's status").is_none(),
+            "the run ended before it could be interrupted"
+        );
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "no {lines} lines in {} after 120 s",
+            file.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
