@@ -107,7 +107,8 @@ merge="$(jobs_of "$run" merge)"
 # Wait until task 1 runs and has written some rows, then kill it.
 for _ in $(seq 600); do
     rows=0
-    [ -f "$run/shards/1/samples.csv" ] && rows="$(wc -l < "$run/shards/1/samples.csv")"
+    # A running shard writes into its staging directory (shards/1.partial).
+    [ -f "$run/shards/1.partial/samples.csv" ] && rows="$(wc -l < "$run/shards/1.partial/samples.csv")"
     [ "$(state_of "${array}_1")" = RUNNING ] && [ "$rows" -gt 50 ] && break
     sleep 0.1
 done

@@ -685,7 +685,11 @@ fn pil(args: PilArgs) -> Result<bool, String> {
     let mut link: Box<dyn ground_harness::uplink::FrameLink> =
         match (&args.qemu, &args.tcp, &args.serial) {
             (Some(firmware), _, _) => {
-                let started = qemu.insert(Qemu::start(firmware, args.firmware_log.as_deref())?);
+                let firmware_log = args
+                    .firmware_log
+                    .as_deref()
+                    .map(|path| inside_result(path, &result_dir));
+                let started = qemu.insert(Qemu::start(firmware, firmware_log.as_deref())?);
                 let link = started.connect(timeout)?;
                 log(&format!(
                     "pil: QEMU mps2-an386 running {}, UART at {}",
@@ -737,6 +741,20 @@ fn pil(args: PilArgs) -> Result<bool, String> {
     print!("{md}");
     println!("files in {}", target.display());
     Ok(summary.passed())
+}
+
+/// `path`, or, when it names a file of the run's `--out` directory, that
+/// file in the run's staging directory (it is put in place with the rest;
+/// written straight into `--out` it would be replaced by the commit).
+fn inside_result(path: &std::path::Path, result: &ResultDir) -> PathBuf {
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    match (std::path::absolute(parent), path.file_name()) {
+        (Ok(parent), Some(name)) if parent == result.target() => result.path().join(name),
+        _ => path.to_path_buf(),
+    }
 }
 
 /// Whether two paths name one directory (canonically, where both exist).

@@ -809,11 +809,13 @@ pub fn run(args: PipelineArgs) -> Result<(), CliError> {
     std::fs::create_dir_all(&base).map_err(io(&base))?;
     let base = base.canonicalize().map_err(io(&base))?;
     let root = base.join(&args.run);
-    // One pipeline a run; --stage jobs share the run and hold their stage.
+    // One pipeline a run; --stage jobs (and the --slurm submission, whose
+    // jobs may start before it ends) share the run, each job holding its
+    // stage.
     let _run_lock = DirLock::acquire(
         &base.join(format!("{}.lock", args.run)),
         &root,
-        args.stage.is_none(),
+        args.stage.is_none() && !args.slurm,
     )?;
     std::fs::create_dir_all(root.join(BOOKKEEPING)).map_err(io(&root))?;
     let _stage_lock = match args.stage {
