@@ -50,6 +50,18 @@ for file in "$out"/sil/*; do
     cmp "$file" "$out/sil-merged/$(basename "$file")"
 done
 echo "merged SIL identical to the single run: $(ls "$out/sil" | wc -l) files"
+echo "== a merge into one of its own shards, or over a finished campaign, is refused and changes nothing"
+before="$(cat "$out"/sil-shards/0/* | sha256sum)"
+if "$bin/hil-sim" merge --out "$out/sil-shards/0" "$out"/sil-shards/{0,1,2} 2> "$out/merge-refused.log"; then
+    echo "FAIL: hil-sim merge wrote into its own shard"; exit 1
+fi
+grep -q "is the directory of a shard" "$out/merge-refused.log" || { cat "$out/merge-refused.log"; exit 1; }
+[ "$(cat "$out"/sil-shards/0/* | sha256sum)" = "$before" ] || { echo "FAIL: the shard changed"; exit 1; }
+if "$ground" merge --out "$out/sil" "$out"/sil-shards/{0,1,2} 2> "$out/merge-refused.log"; then
+    echo "FAIL: ground merge replaced a finished campaign"; exit 1
+fi
+grep -q "holds a finished run" "$out/merge-refused.log" || { cat "$out/merge-refused.log"; exit 1; }
+echo "refused: $(head -c 160 "$out/merge-refused.log")"
 echo "== two campaigns (seeds 1 and 2) started together into one empty --out: exactly one runs, the other is refused"
 mkdir -p "$out/race"
 status=()

@@ -154,6 +154,15 @@ fn invalid_flags_are_reported_by_name() {
         (&["--threshold", "0"][..], "--threshold"),
         (&["--early-time-h", "0.5"][..], "--early-time-h"),
         (&["--hours", "nan"][..], "--hours"),
+        // A value in an error is written compactly, not in 300 digits.
+        (
+            &["--speed-step-cm-s", "1e-300"][..],
+            "--speed-step-cm-s 1..20 step 1e-300",
+        ),
+        (
+            &["--surfaces", "smooth,smooth"][..],
+            "each surface model once",
+        ),
     ] {
         let output = ground(&[&["gamma-map", "--out", out, "--quiet"][..], flags].concat());
         assert!(!output.status.success(), "{flags:?} was accepted");

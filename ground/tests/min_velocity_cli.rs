@@ -93,6 +93,40 @@ fn invalid_flags_are_reported_by_name() {
             &["--deployment-distance-m", "20000"][..],
             "--deployment-distance-m",
         ),
+        // Inside Didymos: refused, not run with blank numbers.
+        (
+            &["--deployment-distance-m", "1"][..],
+            "--deployment-distance-m 1: expected beyond Dimorphos' far side",
+        ),
+        // Checked before anything is allocated (these asked for 1.4 TB).
+        (
+            &["--latitude-step-deg", "1e-9"][..],
+            "--latitude-step-deg 1e-9: expected a step giving at most 100,000 points",
+        ),
+        (
+            &["--longitude-step-deg", "1e-7"][..],
+            "--longitude-step-deg 1e-7",
+        ),
+        (&["--angle-step-deg", "1e-9"][..], "--angle-step-deg 1e-9"),
+        (
+            &["--azimuth-step-deg", "1e-9"][..],
+            "--azimuth-step-deg 1e-9",
+        ),
+        // Two axes within their caps whose map is not.
+        (
+            &[
+                "--latitude-step-deg",
+                "0.01",
+                "--longitude-step-deg",
+                "0.01",
+            ][..],
+            "at most 1,000,000 points a map",
+        ),
+        // --work-items checks every value too.
+        (
+            &["--deployment-distance-m", "NaN", "--work-items"][..],
+            "--deployment-distance-m",
+        ),
     ] {
         let output = ground(&[&["min-velocity", "--out", out, "--quiet"][..], flags].concat());
         assert!(!output.status.success(), "{flags:?} was accepted");

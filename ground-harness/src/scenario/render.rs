@@ -79,6 +79,10 @@ fn coefficient_summary(set: &StokesCoefficients) -> String {
 
 struct Section<'a, 'b> {
     f: &'a mut fmt::Formatter<'b>,
+    /// The table fields rendered so far (by [`Section::field`] or named by
+    /// [`Section::covers`]): the others are rendered at the end from the
+    /// table alone, so that a new field shows without code here.
+    rendered: Vec<&'static str>,
 }
 
 impl Section<'_, '_> {
@@ -90,8 +94,65 @@ impl Section<'_, '_> {
     }
 
     /// The field at `path`, under its label from the field table.
-    fn field(&mut self, path: &str, value: impl fmt::Display) -> fmt::Result {
+    fn field(&mut self, path: &'static str, value: impl fmt::Display) -> fmt::Result {
+        self.rendered.push(path);
         self.line(field(path).label, value)
+    }
+
+    /// Fields a line written by hand shows (under a label of its own).
+    fn covers(&mut self, paths: &[&'static str]) {
+        self.rendered.extend_from_slice(paths);
+    }
+
+    /// Every scalar field of the table not rendered above, under its label
+    /// with its unit, from the scenario's serialisation.
+    fn remaining_fields(&mut self, scenario: &Scenario) -> fmt::Result {
+        let document = serde_json::to_value(scenario).unwrap_or_default();
+        let unit = |spec: &super::fields::FieldSpec| {
+            if spec.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", spec.unit)
+            }
+        };
+        let mut heading = false;
+        for spec in super::fields::all() {
+            if self.rendered.contains(&spec.path) || spec.path.contains(".gravity.") {
+                continue;
+            }
+            let pointer = format!("/{}", spec.path.replace('.', "/"));
+            let text = match document.pointer(&pointer) {
+                Some(serde_json::Value::Number(n)) => n
+                    .as_f64()
+                    .map(|x| format!("{}{}", format_number(x), unit(spec))),
+                Some(serde_json::Value::Object(table)) => table
+                    .get("value")
+                    .and_then(serde_json::Value::as_f64)
+                    .map(
+                        |x| match table.get("sigma").and_then(serde_json::Value::as_f64) {
+                            Some(sigma) => format!(
+                                "{}{u} ± {}{u} (1σ)",
+                                format_number(x),
+                                format_number(sigma),
+                                u = unit(spec)
+                            ),
+                            None => format!("{}{}", format_number(x), unit(spec)),
+                        },
+                    ),
+                Some(serde_json::Value::String(text)) => Some(text.clone()),
+                Some(serde_json::Value::Bool(b)) => Some(b.to_string()),
+                _ => None,
+            };
+            let Some(text) = text else {
+                continue;
+            };
+            if !heading {
+                writeln!(self.f, "\nother fields")?;
+                heading = true;
+            }
+            self.line(spec.label, text)?;
+        }
+        Ok(())
     }
 }
 
@@ -167,7 +228,10 @@ impl fmt::Display for Scenario {
             f,
             "\nsystem (the CR3BP takes its units from L and P; n²L³, not G·M, scales dimensional quantities)"
         )?;
-        let mut s = Section { f };
+        let mut s = Section {
+            f,
+            rendered: vec!["description", "base"],
+        };
         for (path, quantity) in [
             ("system.mass_kg", &system.mass_kg),
             ("system.mass_ratio", &system.mass_ratio),
@@ -223,6 +287,7 @@ impl fmt::Display for Scenario {
                 "bodies.didymos.rotation_period_h",
             ),
         )?;
+        s.covers(&["bodies.didymos.initial_phase_deg"]);
         s.field(
             "bodies.didymos.spinning",
             if didymos.spinning {
@@ -281,6 +346,7 @@ impl fmt::Display for Scenario {
                 format_number(surface.restitution_nominal)
             ),
         )?;
+        s.covers(&["surface.restitution_nominal"]);
         let rocks = match surface.rocks {
             RockModel::Off => "off (smooth surface)",
             RockModel::Nominal => "nominal rocks (b/a = 0.7, c/a = 0.44)",
@@ -292,6 +358,12 @@ impl fmt::Display for Scenario {
             beta(surface.rock_tilt.nominal),
         )?;
         s.line("  tilt θ_p/90°, flat rocks", beta(surface.rock_tilt.flat))?;
+        s.covers(&[
+            "surface.rock_tilt.nominal.alpha",
+            "surface.rock_tilt.nominal.beta",
+            "surface.rock_tilt.flat.alpha",
+            "surface.rock_tilt.flat.beta",
+        ]);
         s.field(
             "surface.friction_coefficient",
             if surface.friction_coefficient == 0.0 {
@@ -323,6 +395,11 @@ impl fmt::Display for Scenario {
             ),
         };
         s.line("settled when", settle)?;
+        s.covers(&[
+            "surface.settle_criterion",
+            "surface.settle_speed_mm_s",
+            "surface.max_bounces",
+        ]);
 
         writeln!(s.f, "\nintegrator (DOP853, dimensionless state)")?;
         s.field("integrator.rtol", format_number(self.integrator.rtol))?;
@@ -369,6 +446,40 @@ impl fmt::Display for Scenario {
                 "{} mm/s (3σ per axis)",
                 format_number(self.navigation.velocity_3sigma_mm_s)
             ),
-        )
+        )?;
+        s.remaining_fields(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The table's fallback: with nothing rendered by hand, every scalar
+    /// field shows under its label, with its unit and σ.
+    #[test]
+    fn fields_not_rendered_by_hand_are_rendered_from_the_table() {
+        struct Fallback<'s>(&'s Scenario);
+        impl fmt::Display for Fallback<'_> {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                Section {
+                    f,
+                    rendered: Vec::new(),
+                }
+                .remaining_fields(self.0)
+            }
+        }
+        let scenario = Scenario::load(None).unwrap();
+        let text = Fallback(&scenario).to_string();
+        assert!(text.starts_with("\nother fields\n"), "{text}");
+        assert!(
+            text.contains("  orbital period P                  11.372 h ± 0.0055 h (1σ)\n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("integrator relative tolerance") || text.contains("rtol"),
+            "{text}"
+        );
     }
 }

@@ -925,3 +925,13 @@ fn a_long_label_keeps_its_distance_from_its_value() {
         );
     }
 }
+
+#[test]
+fn every_field_of_the_table_is_rendered_by_hand_or_from_the_table() {
+    // The default scenario renders every field in its section (by hand,
+    // with its derived quantities): nothing is left for the table's
+    // fallback, which a field added to the table alone would reach.
+    let scenario = Scenario::load(None).unwrap();
+    let text = scenario.render_resolved();
+    assert!(!text.contains("other fields"), "{text}");
+}
