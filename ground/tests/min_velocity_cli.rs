@@ -96,7 +96,7 @@ fn invalid_flags_are_reported_by_name() {
         // Inside Didymos: refused, not run with blank numbers.
         (
             &["--deployment-distance-m", "1"][..],
-            "--deployment-distance-m 1: expected beyond Dimorphos' far side",
+            "--deployment-distance-m 1: expected a distance beyond Dimorphos' far side (1221.9 m",
         ),
         // Checked before anything is allocated (these asked for 1.4 TB).
         (

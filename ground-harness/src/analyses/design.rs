@@ -230,8 +230,8 @@ impl DesignProblem {
                 name: "--deployment-distance-m",
                 value: format_number(distance_m),
                 expected: format!(
-                    "beyond Dimorphos' far side ({} m) and inside the escape radius ({} m)",
-                    format_number(units.length_to_m(outermost)),
+                    "expected a distance beyond Dimorphos' far side ({:.1} m) and inside the escape radius ({} m)",
+                    units.length_to_m(outermost),
                     format_number(units.length_to_m(propagator.escape_radius()))
                 ),
             });

@@ -625,8 +625,8 @@ impl MinVelocity {
                     name: "--deployment-distance-m",
                     value: format_number(distance_m),
                     expected: format!(
-                        "beyond Dimorphos' far side ({} m from the barycentre) and inside the scenario's escape radius ({} m)",
-                        format_number(base.units().length_to_m(outermost)),
+                        "expected a distance beyond Dimorphos' far side ({:.1} m from the barycentre) and inside the scenario's escape radius ({} m)",
+                        base.units().length_to_m(outermost),
                         format_number(base.units().length_to_m(base.escape_radius()))
                     ),
                 });
