@@ -87,7 +87,7 @@ fn golden_header_bytes_match_the_icd() {
     // Independent of the encoder: the ICD's header layout, byte by byte.
     let golden = std::fs::read(format!("{GOLDEN_DIR}/surrogate.bin")).unwrap();
     assert_eq!(&golden[0..4], b"DTBL");
-    assert_eq!(u16::from_le_bytes([golden[4], golden[5]]), 1);
+    assert_eq!(u16::from_le_bytes([golden[4], golden[5]]), 2, "format version 2");
     assert_eq!(golden[6], 1, "kind Surrogate");
     assert_eq!(golden[7], 0);
     assert_eq!(u16::from_le_bytes([golden[8], golden[9]]), 0, "table id");
@@ -234,12 +234,17 @@ fn framing_errors_have_their_own_variants() {
     bad[0] = b'X';
     assert_eq!(decode_header(&bad), Err(TableError::BadMagic));
 
-    let mut bad = image.clone();
-    bad[4] = 2;
-    assert_eq!(
-        decode_header(&bad),
-        Err(TableError::UnsupportedVersion { found: 2 })
-    );
+    // A version-1 image (the format before the slot rules) and a future one.
+    for version in [1u8, 3] {
+        let mut bad = image.clone();
+        bad[4] = version;
+        assert_eq!(
+            decode_header(&bad),
+            Err(TableError::UnsupportedVersion {
+                found: u16::from(version)
+            })
+        );
+    }
 
     let mut bad = image.clone();
     bad[6] = 9;
