@@ -225,9 +225,9 @@ fn merge(args: MergeArgs) -> Result<bool, String> {
         ));
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/sil"));
-    if let Some(shard) = args.shards.iter().find(|d| same_directory(d, &out)) {
+    if let Some(shard) = args.shards.iter().find(|d| inside_directory(d, &out)) {
         return Err(format!(
-            "--out {}: is the directory of a shard ({}); merge into another directory",
+            "--out {}: is the directory of a shard, or holds one ({}); merge into another directory",
             out.display(),
             shard.display()
         ));
@@ -757,11 +757,12 @@ fn inside_result(path: &std::path::Path, result: &ResultDir) -> PathBuf {
     }
 }
 
-/// Whether two paths name one directory (canonically, where both exist).
-fn same_directory(a: &std::path::Path, b: &std::path::Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => a == b,
+/// Whether the directory `inner` is `outer` or inside it (canonically,
+/// where both exist): a merge replaces its `--out` whole.
+fn inside_directory(inner: &std::path::Path, outer: &std::path::Path) -> bool {
+    match (inner.canonicalize(), outer.canonicalize()) {
+        (Ok(inner), Ok(outer)) => inner.starts_with(outer),
+        _ => inner == outer,
     }
 }
 

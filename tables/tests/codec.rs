@@ -87,7 +87,11 @@ fn golden_header_bytes_match_the_icd() {
     // Independent of the encoder: the ICD's header layout, byte by byte.
     let golden = std::fs::read(format!("{GOLDEN_DIR}/surrogate.bin")).unwrap();
     assert_eq!(&golden[0..4], b"DTBL");
-    assert_eq!(u16::from_le_bytes([golden[4], golden[5]]), 2, "format version 2");
+    assert_eq!(
+        u16::from_le_bytes([golden[4], golden[5]]),
+        2,
+        "format version 2"
+    );
     assert_eq!(golden[6], 1, "kind Surrogate");
     assert_eq!(golden[7], 0);
     assert_eq!(u16::from_le_bytes([golden[8], golden[9]]), 0, "table id");

@@ -255,14 +255,17 @@ pub fn run(args: MergeArgs) -> Result<(), CliError> {
             e.render().to_string().trim()
         ))
     })?;
-    let same = |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize())
-    {
-        (Ok(a), Ok(b)) => a == b,
-        _ => a == b,
+    // The merge replaces --out whole: it must not be, or hold, a shard.
+    let inside = |shard: &std::path::Path, out: &std::path::Path| match (
+        shard.canonicalize(),
+        out.canonicalize(),
+    ) {
+        (Ok(shard), Ok(out)) => shard.starts_with(out),
+        _ => shard == out,
     };
-    if let Some((directory, _)) = shards.iter().find(|(d, _)| same(d, &out)) {
+    if let Some((directory, _)) = shards.iter().find(|(d, _)| inside(d, &out)) {
         return Err(CliError::Argument(format!(
-            "--out {}: is the directory of a shard ({}); merge into another directory",
+            "--out {}: is the directory of a shard, or holds one ({}); merge into another directory",
             out.display(),
             directory.display()
         )));
